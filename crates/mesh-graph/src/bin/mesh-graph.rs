@@ -1,0 +1,98 @@
+//! `mesh-graph`: reads a mesh file, writes a mesh-graph frame.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use stage_cli::{input_name, CliError, IoArgs, Log};
+
+/// Stage 1 of meshrig: load a mesh (OBJ, OFF, PLY, STL, optionally gzipped), weld and
+/// repair it, and build its connected edge graph. Writes a mesh-graph frame for `contract`.
+///
+/// Example: mesh-graph creature.obj | contract | skeletonize | skinweights | collada-write -o creature.dae
+#[derive(Debug, Parser)]
+#[command(name = "mesh-graph", version)]
+struct Cli {
+    #[command(flatten)]
+    io: IoArgs,
+    /// Input format, when the content and file name do not say [obj, off, ply, stl].
+    #[arg(long, value_name = "FORMAT", value_parser = parse_format)]
+    format: Option<mesh_io::Format>,
+    /// Weld positions closer than this fraction of the bounding-box diagonal (0: only
+    /// identical positions).
+    #[arg(long, value_name = "FRACTION", default_value_t = mesh_graph::Options::default().weld_tolerance)]
+    weld_tolerance: f64,
+    /// An edge is spurious if longer than this many times the median edge length at both
+    /// of its ends…
+    #[arg(long, value_name = "RATIO", default_value_t = mesh_graph::Options::default().spurious_local_ratio)]
+    spurious_local_ratio: f64,
+    /// …and than this many times the median edge length of the whole mesh.
+    #[arg(long, value_name = "RATIO", default_value_t = mesh_graph::Options::default().spurious_global_ratio)]
+    spurious_global_ratio: f64,
+    /// Keep every mesh edge, spurious or not.
+    #[arg(long)]
+    keep_spurious: bool,
+    /// Print what was found and repaired to stderr.
+    #[arg(long)]
+    report: bool,
+    /// Write the report as JSON to this file.
+    #[arg(long, value_name = "PATH")]
+    report_json: Option<PathBuf>,
+}
+
+fn parse_format(s: &str) -> Result<mesh_io::Format, String> {
+    mesh_io::Format::from_name(s)
+        .ok_or_else(|| format!("unknown format `{s}` (obj, off, ply, stl)"))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    stage_cli::run_main("mesh-graph", || run(cli))
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    let log = Log::new("mesh-graph", cli.io.quiet);
+    let path = cli.io.input.as_deref();
+    let shown = input_name(path);
+    let bytes = stage_cli::read_input(path)?;
+    let (name, hint) = match path {
+        Some(p) => (mesh_io::mesh_name(p), mesh_io::Format::from_path(p)),
+        None => ("mesh".to_string(), None),
+    };
+    let source = mesh_io::load_bytes(&bytes, &name, hint, cli.format)
+        .map_err(|e| CliError::about(&shown, &e))?;
+    drop(bytes);
+    log.info(format_args!(
+        "loaded {shown}: {} vertices, {} triangles ({})",
+        source.positions.len(),
+        source.triangles.len(),
+        source.format
+    ));
+    let options = mesh_graph::Options {
+        weld_tolerance: cli.weld_tolerance,
+        spurious_local_ratio: cli.spurious_local_ratio,
+        spurious_global_ratio: cli.spurious_global_ratio,
+        remove_spurious: !cli.keep_spurious,
+        ..Default::default()
+    };
+    let graph = mesh_graph::run(source, &options).map_err(|e| CliError::about(&shown, &e))?;
+    let r = &graph.report;
+    if cli.report {
+        eprint!("mesh-graph: report for {shown}\n{}", mesh_graph::report_text(r));
+    }
+    if let Some(p) = &cli.report_json {
+        let json = serde_json::to_string_pretty(r).map_err(CliError::msg)?;
+        stage_cli::write_atomic(p, format!("{json}\n").as_bytes())?;
+    }
+    let size = stage_cli::write_frame(cli.io.output.as_deref(), &graph)?;
+    log.done(format_args!(
+        "{} vertices, {} triangles, {} edges ({} joining, {} spurious removed), {:.1} MiB frame",
+        graph.welded.positions.len(),
+        graph.welded.triangles.len(),
+        graph.edges.len(),
+        r.joining_edges_added,
+        r.spurious_edges_removed,
+        size as f64 / (1 << 20) as f64
+    ));
+    Ok(())
+}

@@ -1,0 +1,148 @@
+//! The payload types. Shapes: `#V` positions, `#F` triangles; indices are `u32`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::Real;
+
+/// A mesh as the user's file gives it, triangulated, with its own vertex order.
+///
+/// `triangles[f]` index `positions`; `normal_corners[f]` and `uv_corners[f]` (either empty
+/// or one per triangle) index `normals` and `uvs`, so seams stay seams on export.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct SourceMesh {
+    /// File stem of the input, used to name exported objects.
+    pub name: String,
+    /// Which reader produced it (`obj`, `off`, `ply`, `stl`).
+    pub format: String,
+    /// `#V × 3`, the user's units.
+    pub positions: Vec<[Real; 3]>,
+    pub normals: Vec<[Real; 3]>,
+    pub uvs: Vec<[Real; 2]>,
+    /// `#F × 3`, counter-clockwise as in the file; polygons are fan-triangulated.
+    pub triangles: Vec<[u32; 3]>,
+    pub normal_corners: Vec<[u32; 3]>,
+    pub uv_corners: Vec<[u32; 3]>,
+    /// How the file's faces were shaped before triangulation.
+    pub polygons: PolygonCounts,
+}
+
+/// Face shapes as found in the input file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub struct PolygonCounts {
+    pub triangles: u64,
+    pub quads: u64,
+    pub ngons: u64,
+}
+
+/// The map from the user's coordinates to the normalised ones every stage works in:
+/// `normalised = (p - center) * scale`, so that the bounding box is centred on the origin
+/// with unit diagonal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Normalization {
+    pub center: [Real; 3],
+    pub scale: Real,
+}
+
+impl Normalization {
+    pub const IDENTITY: Normalization = Normalization { center: [0.0; 3], scale: 1.0 };
+
+    pub fn to_normalized(&self, p: [Real; 3]) -> [Real; 3] {
+        let c = self.center;
+        [(p[0] - c[0]) * self.scale, (p[1] - c[1]) * self.scale, (p[2] - c[2]) * self.scale]
+    }
+
+    pub fn to_user(&self, p: [Real; 3]) -> [Real; 3] {
+        let c = self.center;
+        let s = 1.0 / self.scale;
+        [p[0] * s + c[0], p[1] * s + c[1], p[2] * s + c[2]]
+    }
+}
+
+/// The repaired mesh every later stage works on, in normalised coordinates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct WeldedMesh {
+    /// `#W × 3`, normalised (see [`Normalization`]).
+    pub positions: Vec<[Real; 3]>,
+    /// `#T × 3` into `positions`; no index-degenerate or duplicate triangles.
+    pub triangles: Vec<[u32; 3]>,
+    /// For every source position, the welded vertex it became (`#V`).
+    pub vertex_of_source: Vec<u32>,
+}
+
+/// Why an edge is in the graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+pub enum EdgeKind {
+    /// An edge of a welded triangle.
+    Mesh,
+    /// Added to connect two components (closest vertex pair).
+    Joining,
+}
+
+/// An undirected edge of the graph E, `a < b`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+pub struct GraphEdge {
+    pub a: u32,
+    pub b: u32,
+    pub kind: EdgeKind,
+}
+
+/// Topology counts of one version of the mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub struct TopologyCounts {
+    pub vertices: u64,
+    pub triangles: u64,
+    pub edges: u64,
+    /// Connected components of the triangles (vertices no triangle uses are not counted).
+    pub components: u64,
+    /// Edges used by exactly one triangle.
+    pub boundary_edges: u64,
+    /// Edges used by three or more triangles.
+    pub nonmanifold_edges: u64,
+    /// Vertices no triangle uses.
+    pub unreferenced_vertices: u64,
+}
+
+/// What `mesh-graph` found and repaired.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct GraphReport {
+    /// Source file counts.
+    pub source_vertices: u64,
+    pub source_polygons: PolygonCounts,
+    pub source_normals: u64,
+    pub source_uvs: u64,
+    /// After merging only bit-identical positions, before any other repair.
+    pub exact: TopologyCounts,
+    /// Source positions that were bit-identical to an earlier one.
+    pub exact_duplicate_positions: u64,
+    /// Weld tolerance actually used, in the user's units.
+    pub weld_tolerance: Real,
+    /// Further vertices merged by the tolerance weld (beyond the bit-identical ones).
+    pub welded_within_tolerance: u64,
+    pub degenerate_triangles_dropped: u64,
+    pub duplicate_triangles_dropped: u64,
+    /// Triangles of (near) zero area that were kept (contraction skips them).
+    pub zero_area_triangles: u64,
+    /// After all repairs, before joining.
+    pub repaired: TopologyCounts,
+    /// Graph components (isolated vertices included) before joining.
+    pub graph_components_before_join: u64,
+    pub joining_edges_added: u64,
+    pub spurious_edges_removed: u64,
+    pub graph_components_after: u64,
+    /// Length thresholds used (normalised units).
+    pub median_edge_length: Real,
+    pub spurious_length_threshold: Real,
+}
+
+/// Output of `mesh-graph`: the source mesh, the welded mesh and the graph E.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MeshGraph {
+    pub source: SourceMesh,
+    pub welded: WeldedMesh,
+    pub normalization: Normalization,
+    /// Sorted, unique; mesh edges minus removed spurious edges, plus joining edges.
+    pub edges: Vec<GraphEdge>,
+    /// Mesh edges removed as spurious (`a < b`), sorted.
+    pub removed_edges: Vec<[u32; 2]>,
+    pub report: GraphReport,
+}

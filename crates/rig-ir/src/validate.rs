@@ -1,0 +1,151 @@
+//! Checks run on every payload after decoding and before encoding.
+
+use crate::{MeshGraph, Real, SourceMesh, WeldedMesh};
+
+/// A payload that breaks an invariant downstream code relies on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ValidationError {
+    #[error("{what} {index} is not finite")]
+    NonFinite { what: &'static str, index: usize },
+    #[error("{what} {index} refers to {target} {value}, but there are only {len}")]
+    IndexOutOfRange {
+        what: &'static str,
+        index: usize,
+        target: &'static str,
+        value: u64,
+        len: usize,
+    },
+    #[error("{what} has {got} entries, expected {expected}")]
+    LengthMismatch { what: &'static str, got: usize, expected: usize },
+    #[error("edge {index} ({a}, {b}) is not ordered a < b, or not sorted and unique")]
+    BadEdge { index: usize, a: u32, b: u32 },
+    #[error("normalisation scale {0} is not a positive finite number")]
+    BadScale(Real),
+    #[error("mesh has no triangles")]
+    NoTriangles,
+}
+
+/// Validation after decoding; see the crate docs.
+pub trait Validate {
+    fn validate(&self) -> Result<(), ValidationError>;
+}
+
+fn finite<const N: usize>(what: &'static str, pts: &[[Real; N]]) -> Result<(), ValidationError> {
+    match pts.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+        Some(index) => Err(ValidationError::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
+fn in_range(
+    what: &'static str,
+    tris: &[[u32; 3]],
+    target: &'static str,
+    len: usize,
+) -> Result<(), ValidationError> {
+    for (index, t) in tris.iter().enumerate() {
+        if let Some(&v) = t.iter().find(|&&v| v as usize >= len) {
+            return Err(ValidationError::IndexOutOfRange {
+                what,
+                index,
+                target,
+                value: v.into(),
+                len,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn corners(
+    what: &'static str,
+    corners: &[[u32; 3]],
+    triangles: usize,
+    target: &'static str,
+    len: usize,
+) -> Result<(), ValidationError> {
+    if !corners.is_empty() && corners.len() != triangles {
+        return Err(ValidationError::LengthMismatch {
+            what,
+            got: corners.len(),
+            expected: triangles,
+        });
+    }
+    in_range(what, corners, target, len)
+}
+
+impl Validate for SourceMesh {
+    fn validate(&self) -> Result<(), ValidationError> {
+        finite("source position", &self.positions)?;
+        finite("source normal", &self.normals)?;
+        finite("source uv", &self.uvs)?;
+        in_range("source triangle", &self.triangles, "position", self.positions.len())?;
+        let n = self.triangles.len();
+        corners("source normal corners", &self.normal_corners, n, "normal", self.normals.len())?;
+        corners("source uv corners", &self.uv_corners, n, "uv", self.uvs.len())?;
+        Ok(())
+    }
+}
+
+impl Validate for WeldedMesh {
+    fn validate(&self) -> Result<(), ValidationError> {
+        finite("welded position", &self.positions)?;
+        in_range("welded triangle", &self.triangles, "vertex", self.positions.len())?;
+        let len = self.positions.len();
+        if let Some(index) = self.vertex_of_source.iter().position(|&v| v as usize >= len) {
+            return Err(ValidationError::IndexOutOfRange {
+                what: "source vertex",
+                index,
+                target: "welded vertex",
+                value: self.vertex_of_source[index].into(),
+                len,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Validate for MeshGraph {
+    fn validate(&self) -> Result<(), ValidationError> {
+        self.source.validate()?;
+        self.welded.validate()?;
+        if self.welded.vertex_of_source.len() != self.source.positions.len() {
+            return Err(ValidationError::LengthMismatch {
+                what: "welded vertex_of_source",
+                got: self.welded.vertex_of_source.len(),
+                expected: self.source.positions.len(),
+            });
+        }
+        if self.welded.triangles.is_empty() {
+            return Err(ValidationError::NoTriangles);
+        }
+        let n = self.normalization;
+        if !(n.scale.is_finite() && n.scale > 0.0) {
+            return Err(ValidationError::BadScale(n.scale));
+        }
+        finite("normalisation centre", &[n.center])?;
+        let len = self.welded.positions.len();
+        let mut prev: Option<(u32, u32)> = None;
+        for (index, e) in self.edges.iter().enumerate() {
+            if e.b as usize >= len {
+                return Err(ValidationError::IndexOutOfRange {
+                    what: "edge",
+                    index,
+                    target: "welded vertex",
+                    value: e.b.into(),
+                    len,
+                });
+            }
+            if e.a >= e.b || prev.is_some_and(|p| p >= (e.a, e.b)) {
+                return Err(ValidationError::BadEdge { index, a: e.a, b: e.b });
+            }
+            prev = Some((e.a, e.b));
+        }
+        for (index, e) in self.removed_edges.iter().enumerate() {
+            if e[0] >= e[1] || e[1] as usize >= len {
+                return Err(ValidationError::BadEdge { index, a: e[0], b: e[1] });
+            }
+        }
+        Ok(())
+    }
+}

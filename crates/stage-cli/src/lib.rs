@@ -1,0 +1,240 @@
+//! What every meshrig binary shares.
+//!
+//! - input from a path or stdin (refusing an interactive terminal), output to `-o PATH`
+//!   or stdout (refusing to write binary to a terminal);
+//! - atomic file output: a temporary file beside the target, renamed into place only
+//!   when everything was written, removed otherwise;
+//! - one line on stderr per error, prefixed by the tool's name; exit code 1 for bad
+//!   input, 2 for usage (clap's own);
+//! - progress lines on stderr unless `--quiet`.
+
+use std::fmt::Display;
+use std::io::{IsTerminal, Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Flags every stage binary takes.
+#[derive(Debug, Clone, clap::Args)]
+pub struct IoArgs {
+    /// Input file (default: standard input).
+    #[arg(value_name = "INPUT")]
+    pub input: Option<PathBuf>,
+    /// Output file (default: standard output). Written atomically.
+    #[arg(short, long, value_name = "PATH")]
+    pub output: Option<PathBuf>,
+    /// No progress lines on stderr (errors are still printed).
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// An error to show the user: one line, already naming the file it is about.
+#[derive(Debug)]
+pub struct CliError(pub String);
+
+impl CliError {
+    /// `"{file}: {err}"`, with the error's source chain joined by `: `.
+    pub fn about(file: &str, err: &dyn std::error::Error) -> CliError {
+        CliError(format!("{file}: {}", chain(err)))
+    }
+
+    pub fn msg(m: impl Display) -> CliError {
+        CliError(m.to_string())
+    }
+}
+
+impl Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// An error and its causes on one line, skipping causes already in the message.
+pub fn chain(err: &dyn std::error::Error) -> String {
+    let mut s = err.to_string();
+    let mut cur = err.source();
+    while let Some(e) = cur {
+        let m = e.to_string();
+        if !s.contains(&m) {
+            s.push_str(": ");
+            s.push_str(&m);
+        }
+        cur = e.source();
+    }
+    s.replace('\n', " ")
+}
+
+/// Runs a binary's body; prints the error as one line and maps it to exit code 1.
+pub fn run_main(tool: &str, body: impl FnOnce() -> Result<(), CliError>) -> ExitCode {
+    match body() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{tool}: error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// What the input is called in messages.
+pub fn input_name(path: Option<&Path>) -> String {
+    path.map_or_else(|| "<stdin>".to_string(), |p| p.display().to_string())
+}
+
+/// Reads the whole input, from `path` or stdin.
+pub fn read_input(path: Option<&Path>) -> Result<Vec<u8>, CliError> {
+    match path {
+        Some(p) => std::fs::read(p).map_err(|e| CliError(format!("{}: {e}", p.display()))),
+        None => {
+            let stdin = std::io::stdin();
+            if stdin.is_terminal() {
+                return Err(CliError::msg("no input: give a file, or pipe one in (see --help)"));
+            }
+            let mut buf = Vec::new();
+            stdin.lock().read_to_end(&mut buf).map_err(|e| CliError(format!("<stdin>: {e}")))?;
+            Ok(buf)
+        }
+    }
+}
+
+/// Writes `bytes` to `path` atomically, or to stdout (never to a terminal).
+pub fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<(), CliError> {
+    match path {
+        Some(p) => write_atomic(p, bytes),
+        None => {
+            let stdout = std::io::stdout();
+            if stdout.is_terminal() {
+                return Err(CliError::msg(
+                    "refusing to write a binary frame to a terminal: use -o PATH or a pipe",
+                ));
+            }
+            let mut lock = stdout.lock();
+            lock.write_all(bytes)
+                .and_then(|()| lock.flush())
+                .map_err(|e| CliError(format!("<stdout>: {e}")))
+        }
+    }
+}
+
+/// A temporary file beside its target that deletes itself unless committed.
+struct TempFile {
+    path: PathBuf,
+    committed: bool,
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// Writes to a sibling temporary file, then renames it over `path`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    write_atomic_with(path, |w| w.write_all(bytes))
+}
+
+/// Like [`write_atomic`], with a writer callback (for streamed output).
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), CliError> {
+    let shown = path.display().to_string();
+    let err = |e: std::io::Error| CliError(format!("{shown}: {e}"));
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let file_name =
+        path.file_name().ok_or_else(|| CliError(format!("{shown}: not a file path")))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(file_name);
+    tmp_name.push(format!(".{}.tmp", std::process::id()));
+    let mut tmp = TempFile { path: dir.join(tmp_name), committed: false };
+    {
+        let file = std::fs::File::create(&tmp.path).map_err(err)?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+        fill(&mut w).map_err(err)?;
+        let file = w.into_inner().map_err(|e| err(e.into_error()))?;
+        file.sync_all().map_err(err)?;
+    }
+    std::fs::rename(&tmp.path, path).map_err(err)?;
+    tmp.committed = true;
+    Ok(())
+}
+
+/// Progress and log lines on stderr.
+#[derive(Debug)]
+pub struct Log {
+    tool: &'static str,
+    quiet: bool,
+    start: Instant,
+}
+
+impl Log {
+    pub fn new(tool: &'static str, quiet: bool) -> Log {
+        Log { tool, quiet, start: Instant::now() }
+    }
+
+    pub fn quiet(&self) -> bool {
+        self.quiet
+    }
+
+    pub fn info(&self, msg: impl Display) {
+        if !self.quiet {
+            eprintln!("{}: {msg}", self.tool);
+        }
+    }
+
+    /// A closing line with wall time and peak memory.
+    pub fn done(&self, what: impl Display) {
+        let secs = self.start.elapsed().as_secs_f64();
+        match peak_rss_mib() {
+            Some(m) => self.info(format_args!("{what} in {secs:.2} s, peak memory {m:.0} MiB")),
+            None => self.info(format_args!("{what} in {secs:.2} s")),
+        }
+    }
+}
+
+/// Peak resident set size of this process in MiB (Linux `VmHWM`), if known.
+pub fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+/// Reads a frame of kind `T` from `path` or stdin, with a message naming the input.
+pub fn read_frame<T: rig_ir::Payload>(path: Option<&Path>) -> Result<T, CliError> {
+    let bytes = read_input(path)?;
+    rig_ir::decode_payload::<T>(&bytes).map_err(|e| CliError::about(&input_name(path), &e))
+}
+
+/// Encodes `value` and writes it to `path` or stdout.
+pub fn write_frame<T: rig_ir::Payload>(path: Option<&Path>, value: &T) -> Result<usize, CliError> {
+    let bytes = rig_ir::encode_frame(value).map_err(|e| CliError::msg(chain(&e)))?;
+    write_output(path, &bytes)?;
+    Ok(bytes.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_leaves_no_file_on_error() {
+        let dir = std::env::temp_dir().join(format!("stage-cli-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("out.bin");
+        let r = write_atomic_with(&target, |w| {
+            w.write_all(b"partial")?;
+            Err(std::io::Error::other("boom"))
+        });
+        assert!(r.is_err());
+        assert!(!target.exists());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "temp file left behind");
+        write_atomic(&target, b"ok").unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"ok");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

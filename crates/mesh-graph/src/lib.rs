@@ -187,10 +187,10 @@ fn check_options(o: &Options) -> Result<(), Error> {
     if !(o.weld_tolerance >= 0.0 && o.weld_tolerance < 0.1) {
         return bad("weld-tolerance", o.weld_tolerance, "must be in [0, 0.1)");
     }
-    if !(o.spurious_local_ratio > 1.0) {
+    if o.spurious_local_ratio.is_nan() || o.spurious_local_ratio <= 1.0 {
         return bad("spurious-local-ratio", o.spurious_local_ratio, "must be greater than 1");
     }
-    if !(o.spurious_global_ratio > 1.0) {
+    if o.spurious_global_ratio.is_nan() || o.spurious_global_ratio <= 1.0 {
         return bad("spurious-global-ratio", o.spurious_global_ratio, "must be greater than 1");
     }
     Ok(())

@@ -55,6 +55,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
     let bytes = stage_cli::read_input(path)?;
+    if bytes.starts_with(&rig_ir::MAGIC) {
+        let what = match rig_ir::peek_header(&bytes) {
+            Ok(h) => format!("a meshrig {} frame", h.kind.name()),
+            Err(_) => "a meshrig frame".to_string(),
+        };
+        return Err(CliError(format!(
+            "{shown}: this is {what}, not a mesh file; mesh-graph reads OBJ, OFF, PLY or STL"
+        )));
+    }
     let (name, hint) = match path {
         Some(p) => (mesh_io::mesh_name(p), mesh_io::Format::from_path(p)),
         None => ("mesh".to_string(), None),

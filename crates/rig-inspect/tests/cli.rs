@@ -1,0 +1,131 @@
+//! `rig-inspect` on frames written by the real `mesh-graph` binary, through pipes and files.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn inspect() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rig-inspect"))
+}
+
+/// The `mesh-graph` binary, built beside this one by `cargo test --workspace`.
+fn mesh_graph_bin() -> PathBuf {
+    let here = Path::new(env!("CARGO_BIN_EXE_rig-inspect"));
+    let p = here.with_file_name(format!("mesh-graph{}", std::env::consts::EXE_SUFFIX));
+    assert!(p.is_file(), "{} missing: run the tests with `cargo test --workspace`", p.display());
+    p
+}
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures").join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rig-inspect-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn pipe_from_mesh_graph_stdin_to_rig_inspect() {
+    // mesh-graph < hand_lowres.obj | rig-inspect
+    let mut mg = Command::new(mesh_graph_bin())
+        .arg("-q")
+        .stdin(std::fs::File::open(fixture("hand_lowres.obj")).unwrap())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = inspect().stdin(mg.stdout.take().unwrap()).output().unwrap();
+    assert!(mg.wait().unwrap().success());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("<stdin>: mesh-graph frame"), "{text}");
+    assert!(text.contains("welded mesh: 810 vertices, 1602 triangles"), "{text}");
+    assert!(text.contains("16 boundary edges"), "{text}");
+}
+
+#[test]
+fn file_then_inspect_json_and_obj() {
+    let d = tmp("file");
+    let g = d.join("g.bin");
+    let st = Command::new(mesh_graph_bin())
+        .arg(fixture("bob_small.ply"))
+        .arg("-o")
+        .arg(&g)
+        .arg("-q")
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let out = inspect().arg(&g).output().unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("250 vertices, 500 triangles"));
+
+    let json = inspect().arg(&g).arg("--json").output().unwrap();
+    assert!(json.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v["welded"]["triangles"].as_array().unwrap().len(), 500);
+
+    let obj = d.join("g.obj");
+    assert!(inspect().arg(&g).arg("--obj").arg(&obj).status().unwrap().success());
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(text.lines().filter(|l| l.starts_with("v ")).count(), 250);
+    assert_eq!(text.lines().filter(|l| l.starts_with("f ")).count(), 500);
+    // The OBJ is in the user's units: it re-reads to the same topology.
+    let again = Command::new(mesh_graph_bin())
+        .arg(&obj)
+        .args(["-o", "/dev/null", "-q", "--report-json"])
+        .arg(d.join("r.json"))
+        .status()
+        .unwrap();
+    assert!(again.success());
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("r.json")).unwrap()).unwrap();
+    assert_eq!(r["exact"]["edges"], 750);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+fn rejected(bytes: &[u8], needle: &str) {
+    let mut child = inspect()
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(bytes).unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains(needle), "expected `{needle}` in {err}");
+    assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn truncated_future_and_foreign_frames_are_refused() {
+    let d = tmp("bad");
+    let g = d.join("g.bin");
+    assert!(Command::new(mesh_graph_bin())
+        .arg(fixture("spot_control_mesh.obj"))
+        .arg("-o")
+        .arg(&g)
+        .arg("-q")
+        .status()
+        .unwrap()
+        .success());
+    let full = std::fs::read(&g).unwrap();
+    rejected(&full[..full.len() / 2], "<stdin>: mesh-graph frame is truncated or corrupt");
+    rejected(&full[..5], "frame is truncated");
+    let mut future = full.clone();
+    future[4..6].copy_from_slice(&7u16.to_le_bytes());
+    rejected(
+        &future,
+        "format version 7, but this build reads version 1 (written by a newer meshrig",
+    );
+    rejected(
+        &std::fs::read(fixture("spot_control_mesh.obj")).unwrap(),
+        "looks like an OBJ mesh: run `mesh-graph` on it first",
+    );
+    rejected(b"", "input is empty");
+    std::fs::remove_dir_all(&d).unwrap();
+}

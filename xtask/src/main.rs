@@ -1,1 +1,77 @@
-fn main() {}
+//! `cargo xtask`: meshrig's developer tasks. std only, one module per task.
+//!
+//! - `cargo xtask pipeline [MESH] [-o OUT] [--keep DIR]`: build the stage binaries
+//!   (release) and run them as a pipeline on MESH (default: the bundled cat).
+//! - `cargo xtask bench [--quick]`: criterion benches, then a size-series table of each
+//!   stage binary's wall time and peak memory.
+
+mod bench;
+mod pipeline;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+/// The pipeline's stages in order; a stage runs once its crate exists.
+pub const STAGES: [&str; 5] = ["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"];
+
+const USAGE: &str = "usage: cargo xtask <task>
+
+tasks:
+  pipeline [MESH] [-o OUT] [--keep DIR]   run every stage that exists on MESH
+                                          (default: fixtures/cat_lowres.obj)
+  bench [--quick]                         criterion benches (skipped with --quick),
+                                          then a size-series table of the stage binaries
+";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("pipeline") => pipeline::run(&args[1..]),
+        Some("bench") => bench::run(&args[1..]),
+        Some("-h" | "--help" | "help") => {
+            print!("{USAGE}");
+            return ExitCode::SUCCESS;
+        }
+        Some(other) => {
+            eprint!("xtask: unknown task `{other}`\n\n{USAGE}");
+            return ExitCode::from(2);
+        }
+        None => {
+            eprint!("{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// The workspace root (the parent of this crate).
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+/// Stages whose crates exist today.
+pub fn existing_stages() -> Vec<&'static str> {
+    STAGES.iter().copied().filter(|s| root().join("crates").join(s).is_dir()).collect()
+}
+
+/// Builds the given binaries in release mode; returns the directory holding them.
+pub fn build_release(packages: &[&str]) -> Result<PathBuf, String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(root()).args(["build", "--release", "--quiet"]);
+    for p in packages {
+        cmd.args(["-p", p]);
+    }
+    let st = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !st.success() {
+        return Err("cargo build --release failed".into());
+    }
+    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root().join("target"), PathBuf::from);
+    Ok(target.join("release"))
+}

@@ -27,8 +27,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let bin = build_release(&stages)?;
     let data = std::env::var_os("MESHRIG_DATA")
         .map_or_else(|| root().join("../shared/data"), PathBuf::from);
-    let mut meshes: Vec<PathBuf> =
-        ["bob_small.ply", "spot_triangulated.obj", "cat_lowres.obj"].iter().map(|m| root().join("fixtures").join(m)).collect();
+    let mut meshes: Vec<PathBuf> = ["bob_small.ply", "spot_triangulated.obj", "cat_lowres.obj"]
+        .iter()
+        .map(|m| root().join("fixtures").join(m))
+        .collect();
     for m in ["armadillo_29k.obj", "koala_100k.obj", "koala_1600k_subdiv.ply.gz"] {
         let p = data.join("meshes").join(m);
         if p.is_file() {
@@ -46,7 +48,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
         for stage in &stages {
             let out = tmp.join(format!("{stage}.bin"));
             let (secs, peak) = time_stage(&bin.join(stage), &input, &out)?;
-            let size = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / (1 << 20) as f64;
+            let size =
+                std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / (1 << 20) as f64;
             let name = mesh.file_name().unwrap().to_string_lossy();
             let peak = peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"));
             println!("| {name} | {stage} | {secs:.2} | {peak} | {size:.1} |");

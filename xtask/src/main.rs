@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 /// The pipeline's stages in order; a stage runs once its crate exists.
-pub const STAGES: [&str; 5] = ["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"];
+pub const STAGES: [&str; 5] =
+    ["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"];
 
 const USAGE: &str = "usage: cargo xtask <task>
 
@@ -72,6 +73,7 @@ pub fn build_release(packages: &[&str]) -> Result<PathBuf, String> {
     if !st.success() {
         return Err("cargo build --release failed".into());
     }
-    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root().join("target"), PathBuf::from);
+    let target =
+        std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root().join("target"), PathBuf::from);
     Ok(target.join("release"))
 }

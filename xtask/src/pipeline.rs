@@ -61,7 +61,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let bin = build_release(&packages)?;
     let stem = mesh_stem(&a.mesh);
     let last = *stages.last().ok_or("no stage crates found")?;
-    let out = a.out.clone().unwrap_or_else(|| root().join("out").join(format!("{stem}.{}", extension(last))));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| root().join("out").join(format!("{stem}.{}", extension(last))));
     if let Some(parent) = out.parent() {
         std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
     }
@@ -72,7 +75,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     eprintln!("xtask: wrote {}", out.display());
     if last != "collada-write" {
-        let st = Command::new(bin.join("rig-inspect")).arg(&out).status().map_err(|e| e.to_string())?;
+        let st =
+            Command::new(bin.join("rig-inspect")).arg(&out).status().map_err(|e| e.to_string())?;
         if !st.success() {
             return Err("rig-inspect failed on the result".into());
         }
@@ -80,7 +84,14 @@ pub fn run(args: &[String]) -> Result<(), String> {
     Ok(())
 }
 
-fn run_kept(bin: &Path, stages: &[&str], mesh: &Path, out: &Path, dir: &Path, stem: &str) -> Result<(), String> {
+fn run_kept(
+    bin: &Path,
+    stages: &[&str],
+    mesh: &Path,
+    out: &Path,
+    dir: &Path,
+    stem: &str,
+) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut input = mesh.to_path_buf();
     for (i, stage) in stages.iter().enumerate() {

@@ -2,8 +2,10 @@
 //! bounding boxes and a static 3-D kd-tree (nearest neighbour with a filter, radius
 //! queries). Everything is deterministic: ties are broken by point index.
 
+mod inside;
 mod kdtree;
 
+pub use inside::InsideTester;
 pub use kdtree::KdTree;
 
 pub type Real = f64;

@@ -2,7 +2,7 @@
 
 use serde::{de::DeserializeOwned, Serialize};
 
-use crate::{MeshGraph, SourceMesh, Validate, ValidationError};
+use crate::{Contracted, MeshGraph, SourceMesh, Validate, ValidationError};
 
 /// First four bytes of every frame.
 pub const MAGIC: [u8; 4] = *b"MRIG";
@@ -112,12 +112,16 @@ impl Payload for SourceMesh {
 impl Payload for MeshGraph {
     const KIND: PayloadKind = PayloadKind::MeshGraph;
 }
+impl Payload for Contracted {
+    const KIND: PayloadKind = PayloadKind::Contracted;
+}
 
 /// Any frame, for tools (like `rig-inspect`) that accept every kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Frame {
     SourceMesh(Box<SourceMesh>),
     MeshGraph(Box<MeshGraph>),
+    Contracted(Box<Contracted>),
 }
 
 impl Frame {
@@ -125,6 +129,7 @@ impl Frame {
         match self {
             Frame::SourceMesh(_) => PayloadKind::SourceMesh,
             Frame::MeshGraph(_) => PayloadKind::MeshGraph,
+            Frame::Contracted(_) => PayloadKind::Contracted,
         }
     }
 }
@@ -205,6 +210,7 @@ pub fn decode_frame(bytes: &[u8]) -> Result<Frame, FrameError> {
     Ok(match header.kind {
         PayloadKind::SourceMesh => Frame::SourceMesh(Box::new(decode_body(bytes)?)),
         PayloadKind::MeshGraph => Frame::MeshGraph(Box::new(decode_body(bytes)?)),
+        PayloadKind::Contracted => Frame::Contracted(Box::new(decode_body(bytes)?)),
         other => {
             return Err(FrameError::Corrupt {
                 kind: other,

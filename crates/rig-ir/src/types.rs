@@ -146,3 +146,72 @@ pub struct MeshGraph {
     pub removed_edges: Vec<[u32; 2]>,
     pub report: GraphReport,
 }
+
+/// Why contraction stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StopReason {
+    /// Volume (closed meshes) or area (open meshes) fell below the target ratio.
+    Converged,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// A step was non-finite, blew up, or the system could not be factorised; the last
+    /// good positions were kept.
+    Reverted,
+}
+
+impl StopReason {
+    pub fn describe(self) -> &'static str {
+        match self {
+            StopReason::Converged => "converged (volume/area ratio below target)",
+            StopReason::MaxIterations => "iteration limit reached",
+            StopReason::Reverted => "stopped at a bad step; kept the last good positions",
+        }
+    }
+}
+
+/// Statistics of one contraction iteration (no wall times: frames are deterministic).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct IterationStats {
+    pub iteration: u32,
+    /// Contraction weight used in this iteration's solve.
+    pub w_l: Real,
+    /// Mean attraction weight used in this iteration's solve.
+    pub mean_w_h: Real,
+    /// Enclosed volume / initial volume after the step (1 when the mesh is open).
+    pub volume_ratio: Real,
+    /// Surface area / initial area after the step.
+    pub area_ratio: Real,
+    /// RMS of |L V'| (normalised units): what remains of the curvature flow.
+    pub laplacian_rms: Real,
+    /// Mean displacement of this step (normalised units).
+    pub mean_step: Real,
+    /// Rows of L that fell back to uniform weights.
+    pub uniform_rows: u64,
+}
+
+/// The contraction parameters actually used.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContractParams {
+    pub w_l0: Real,
+    pub w_h0: Real,
+    pub s_l: Real,
+    pub max_w_l: Real,
+    pub max_w_h: Real,
+    pub target_ratio: Real,
+    pub max_iterations: u32,
+    /// Whether the stop test used volume (closed) or area (open).
+    pub by_volume: bool,
+}
+
+/// Output of `contract`: the mesh graph plus the contracted positions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Contracted {
+    pub graph: MeshGraph,
+    /// `#W × 3`, normalised; one per welded vertex.
+    pub positions: Vec<[Real; 3]>,
+    pub params: ContractParams,
+    pub iterations: Vec<IterationStats>,
+    pub stop: StopReason,
+    /// With `--keep-iterations`: the positions after each accepted iteration.
+    pub kept_iterations: Vec<Vec<[Real; 3]>>,
+}

@@ -1,6 +1,6 @@
 //! Checks run on every payload after decoding and before encoding.
 
-use crate::{MeshGraph, Real, SourceMesh, WeldedMesh};
+use crate::{Contracted, MeshGraph, Real, SourceMesh, WeldedMesh};
 
 /// A payload that breaks an invariant downstream code relies on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -145,6 +145,32 @@ impl Validate for MeshGraph {
             if e[0] >= e[1] || e[1] as usize >= len {
                 return Err(ValidationError::BadEdge { index, a: e[0], b: e[1] });
             }
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Contracted {
+    fn validate(&self) -> Result<(), ValidationError> {
+        self.graph.validate()?;
+        let n = self.graph.welded.positions.len();
+        if self.positions.len() != n {
+            return Err(ValidationError::LengthMismatch {
+                what: "contracted positions",
+                got: self.positions.len(),
+                expected: n,
+            });
+        }
+        finite("contracted position", &self.positions)?;
+        for it in &self.kept_iterations {
+            if it.len() != n {
+                return Err(ValidationError::LengthMismatch {
+                    what: "kept iteration",
+                    got: it.len(),
+                    expected: n,
+                });
+            }
+            finite("kept iteration position", it)?;
         }
         Ok(())
     }

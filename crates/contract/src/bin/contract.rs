@@ -1,0 +1,97 @@
+//! `contract`: reads a mesh-graph frame, writes a contracted frame.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use rig_ir::MeshGraph;
+use stage_cli::{input_name, CliError, IoArgs, Log};
+
+/// Stage 2 of meshrig: contract the mesh towards its curve skeleton by iterated
+/// cotangent-Laplacian smoothing with attraction (Au et al. 2008, eq. 2). Reads a
+/// mesh-graph frame (from `mesh-graph`), writes a contracted frame for `skeletonize`.
+///
+/// Example: mesh-graph cat.obj | contract | rig-inspect
+#[derive(Debug, Parser)]
+#[command(name = "contract", version)]
+struct Cli {
+    #[command(flatten)]
+    io: IoArgs,
+    /// Initial contraction weight W_L⁰ [default: 1/(10·√mean face area) of the normalised mesh].
+    #[arg(long, value_name = "W")]
+    w_l0: Option<f64>,
+    /// Initial attraction weight W_H⁰.
+    #[arg(long, value_name = "W", default_value_t = contract::Options::default().w_h0)]
+    w_h0: f64,
+    /// Factor by which W_L grows each iteration.
+    #[arg(long, value_name = "S", default_value_t = contract::Options::default().s_l)]
+    s_l: f64,
+    /// Upper bound of W_L.
+    #[arg(long, value_name = "W", default_value_t = contract::Options::default().max_w_l)]
+    max_w_l: f64,
+    /// Upper bound of W_H.
+    #[arg(long, value_name = "W", default_value_t = contract::Options::default().max_w_h)]
+    max_w_h: f64,
+    /// Stop when the volume (area, for open meshes) falls below this fraction.
+    #[arg(long, value_name = "RATIO", default_value_t = contract::Options::default().target_ratio)]
+    target_ratio: f64,
+    /// Stop after this many iterations.
+    #[arg(long, value_name = "N", default_value_t = contract::Options::default().max_iterations)]
+    max_iterations: u32,
+    /// Keep every iteration's positions in the frame (see `rig-inspect --iteration`).
+    #[arg(long)]
+    keep_iterations: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    stage_cli::run_main("contract", || run(cli))
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    let log = Log::new("contract", cli.io.quiet);
+    let path = cli.io.input.as_deref();
+    let shown = input_name(path);
+    let graph: MeshGraph = stage_cli::read_frame(path)?;
+    log.info(format_args!(
+        "{shown}: {} vertices, {} triangles",
+        graph.welded.positions.len(),
+        graph.welded.triangles.len()
+    ));
+    let by_volume = graph.report.repaired.boundary_edges == 0;
+    let options = contract::Options {
+        w_l0: cli.w_l0,
+        w_h0: cli.w_h0,
+        s_l: cli.s_l,
+        max_w_l: cli.max_w_l,
+        max_w_h: cli.max_w_h,
+        target_ratio: cli.target_ratio,
+        max_iterations: cli.max_iterations,
+        keep_iterations: cli.keep_iterations,
+    };
+    let out = contract::run_with_progress(graph, &options, &mut |p| {
+        let s = p.stats;
+        log.info(format_args!(
+            "iteration {:>2}: W_L {:>8.2}, mean W_H {:>7.2}, {}area {:.2e}, |LV| {:.2e}, step {:.2e}{} ({:.2} s, factorisation {:.2} s)",
+            s.iteration,
+            s.w_l,
+            s.mean_w_h,
+            if by_volume { format!("volume {:.2e}, ", s.volume_ratio) } else { String::new() },
+            s.area_ratio,
+            s.laplacian_rms,
+            s.mean_step,
+            if s.uniform_rows > 0 { format!(", {} uniform rows", s.uniform_rows) } else { String::new() },
+            p.elapsed.as_secs_f64(),
+            p.factorisation.as_secs_f64()
+        ));
+    })
+    .map_err(|e| CliError::about(&shown, &e))?;
+    let size = stage_cli::write_frame(cli.io.output.as_deref(), &out)?;
+    log.done(format_args!(
+        "{} after {} iterations ({}), {:.1} MiB frame",
+        out.stop.describe(),
+        out.iterations.len(),
+        if out.params.by_volume { "volume" } else { "area" },
+        size as f64 / (1 << 20) as f64
+    ));
+    Ok(())
+}

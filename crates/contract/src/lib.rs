@@ -1,0 +1,262 @@
+//! Stage 2 of meshrig: Laplacian mesh contraction.
+//!
+//! Iterates eq. (2) of Au et al. 2008 ("Skeleton extraction by mesh contraction",
+//! ACM TOG 27(3), doi:10.1145/1360612.1360643) as its normal equations
+//!
+//! ```text
+//! (W_L² LᵀL + W_H²) V' = W_H² V          V, V' : #W × 3, normalised units
+//! ```
+//!
+//! with L the robust cotangent Laplacian of the current positions ([`laplacian`]),
+//! W_L a scalar and W_H a per-vertex diagonal. After each step `W_L ← s_L·W_L` (capped)
+//! and `W_H,i ← W_H⁰·√(A⁰_i / Aᵗ_i)` (capped), A_i the one-ring area. One sparse
+//! Cholesky per iteration: the fill-reducing ordering and symbolic factorisation are
+//! computed once, only the numeric factorisation repeats (faer, supernodal).
+//!
+//! Stops at the first of: volume ratio (area ratio for open meshes) below the target, the
+//! iteration limit, or a bad step (non-finite, exploding, or not factorisable), in which
+//! case the last good positions are kept.
+
+mod laplacian;
+
+use std::time::{Duration, Instant};
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::{Mat, Side};
+use rig_geom::{norm, Aabb, Real, Vec3};
+use rig_ir::{ContractParams, Contracted, IterationStats, MeshGraph, StopReason};
+
+/// Options of the `contract` stage; see `contract --help`.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Initial contraction weight; `None`: `1 / (10·√Ā)`, Ā the mean face area of the
+    /// normalised mesh.
+    pub w_l0: Option<Real>,
+    /// Initial attraction weight.
+    pub w_h0: Real,
+    /// Growth of W_L per iteration.
+    pub s_l: Real,
+    pub max_w_l: Real,
+    pub max_w_h: Real,
+    /// Stop when volume (area, for open meshes) falls below this fraction of the start.
+    pub target_ratio: Real,
+    pub max_iterations: u32,
+    /// Keep every iteration's positions in the frame (debugging).
+    pub keep_iterations: bool,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            w_l0: None,
+            w_h0: 1.0,
+            s_l: 2.0,
+            max_w_l: 2048.0,
+            max_w_h: 1e4,
+            target_ratio: 1e-5,
+            max_iterations: 20,
+            keep_iterations: false,
+        }
+    }
+}
+
+/// Why contraction could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("option {name} = {value} is invalid: {why}")]
+    BadOption { name: &'static str, value: Real, why: &'static str },
+    #[error("every triangle of the mesh has (near) zero area: there is nothing to contract")]
+    NoArea,
+    #[error("the first contraction step failed ({0}); the mesh cannot be contracted")]
+    FirstStep(String),
+}
+
+/// What a progress callback is told after each iteration.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress<'a> {
+    pub stats: &'a IterationStats,
+    pub elapsed: Duration,
+    pub factorisation: Duration,
+}
+
+/// Runs stage 2 without progress reports.
+pub fn run(graph: MeshGraph, options: &Options) -> Result<Contracted, Error> {
+    run_with_progress(graph, options, &mut |_| {})
+}
+
+/// Runs stage 2, calling `progress` after every accepted iteration.
+pub fn run_with_progress(
+    graph: MeshGraph,
+    options: &Options,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Contracted, Error> {
+    check_options(options)?;
+    let start = Instant::now();
+    let tris = &graph.welded.triangles;
+    let v0 = graph.welded.positions.clone();
+    let n = v0.len();
+
+    let face_area = |v: &[Vec3], t: &[u32; 3]| {
+        rig_geom::triangle_area(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize])
+    };
+    let area0: Real = tris.iter().map(|t| face_area(&v0, t)).sum();
+    let mean_area = area0 / tris.len() as Real;
+    if !(mean_area > 0.0) || !mean_area.is_finite() {
+        return Err(Error::NoArea);
+    }
+    let area_eps = 1e-10 * mean_area;
+    let by_volume = graph.report.repaired.boundary_edges == 0 && volume(&v0, tris).abs() > 1e-9;
+    let vol0 = volume(&v0, tris).abs();
+    let ring0 = ring_areas(&v0, tris, n);
+
+    let params = ContractParams {
+        w_l0: options.w_l0.unwrap_or(1.0 / (10.0 * mean_area.sqrt())),
+        w_h0: options.w_h0,
+        s_l: options.s_l,
+        max_w_l: options.max_w_l,
+        max_w_h: options.max_w_h,
+        target_ratio: options.target_ratio,
+        max_iterations: options.max_iterations,
+        by_volume,
+    };
+
+    let mut sys = laplacian::System::new(&graph);
+    let symbolic = SymbolicLlt::try_new(sys.matrix().symbolic(), Side::Lower)
+        .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
+
+    let mut v = v0.clone();
+    let mut w_l = params.w_l0;
+    let mut w_h = vec![params.w_h0; n];
+    let mut stats = Vec::new();
+    let mut kept = Vec::new();
+    let mut stop = StopReason::MaxIterations;
+
+    for it in 0..params.max_iterations {
+        let uniform_rows = sys.fill_laplacian(&v, tris, area_eps);
+        sys.fill_normal_matrix(w_l, &w_h);
+        let t_fact = Instant::now();
+        let step = Llt::try_new_with_symbolic(symbolic.clone(), sys.matrix().as_ref(), Side::Lower)
+            .map_err(|e| format!("numeric factorisation: {e}"))
+            .and_then(|llt| {
+                let mut rhs = Mat::from_fn(n, 3, |i, c| w_h[i] * w_h[i] * v[i][c]);
+                llt.solve_in_place(rhs.as_mut());
+                let next: Vec<Vec3> =
+                    (0..n).map(|i| [rhs[(i, 0)], rhs[(i, 1)], rhs[(i, 2)]]).collect();
+                check_step(&next).map(|()| next)
+            });
+        let factorisation = t_fact.elapsed();
+        let next = match step {
+            Ok(next) => next,
+            Err(e) if it == 0 => return Err(Error::FirstStep(e)),
+            Err(_) => {
+                stop = StopReason::Reverted;
+                break;
+            }
+        };
+        let area: Real = tris.iter().map(|t| face_area(&next, t)).sum();
+        let vol = volume(&next, tris).abs();
+        let mean_step =
+            v.iter().zip(&next).map(|(a, b)| rig_geom::dist(*a, *b)).sum::<Real>() / n as Real;
+        let lap = sys.apply_norms(&next);
+        let laplacian_rms = (lap.iter().map(|x| x * x).sum::<Real>() / n as Real).sqrt();
+        let s = IterationStats {
+            iteration: it + 1,
+            w_l,
+            mean_w_h: w_h.iter().sum::<Real>() / n as Real,
+            volume_ratio: if by_volume { vol / vol0 } else { 1.0 },
+            area_ratio: area / area0,
+            laplacian_rms,
+            mean_step,
+            uniform_rows,
+        };
+        v = next;
+        if options.keep_iterations {
+            kept.push(v.clone());
+        }
+        stats.push(s);
+        progress(Progress { stats: &s, elapsed: start.elapsed(), factorisation });
+        let ratio = if by_volume { s.volume_ratio } else { s.area_ratio };
+        if ratio < params.target_ratio {
+            stop = StopReason::Converged;
+            break;
+        }
+        // Update the weights for the next step.
+        w_l = (w_l * params.s_l).min(params.max_w_l);
+        let ring = ring_areas(&v, tris, n);
+        for i in 0..n {
+            w_h[i] = if ring0[i] > 0.0 {
+                let r = (ring0[i] / ring[i].max(0.0)).sqrt();
+                (params.w_h0 * r).min(params.max_w_h)
+            } else {
+                params.w_h0
+            };
+        }
+    }
+    Ok(Contracted { graph, positions: v, params, iterations: stats, stop, kept_iterations: kept })
+}
+
+/// A step is bad if it is not finite or flies far outside the unit-diagonal start.
+fn check_step(v: &[Vec3]) -> Result<(), String> {
+    if let Some(i) = v.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+        return Err(format!("vertex {i} became non-finite"));
+    }
+    let d = Aabb::of_points(v).diagonal();
+    if d > 4.0 {
+        return Err(format!("the mesh blew up to diagonal {d:.3}"));
+    }
+    Ok(())
+}
+
+/// Signed enclosed volume (divergence theorem).
+fn volume(v: &[Vec3], tris: &[[u32; 3]]) -> Real {
+    tris.iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| v[i as usize]);
+            rig_geom::dot(a, rig_geom::cross(b, c))
+        })
+        .sum::<Real>()
+        / 6.0
+}
+
+/// One-ring area per vertex: the area of its incident triangles.
+fn ring_areas(v: &[Vec3], tris: &[[u32; 3]], n: usize) -> Vec<Real> {
+    let mut a = vec![0.0; n];
+    for t in tris {
+        let [p, q, r] = t.map(|i| v[i as usize]);
+        let ar = 0.5 * norm(rig_geom::triangle_normal(p, q, r));
+        for &i in t {
+            a[i as usize] += ar;
+        }
+    }
+    a
+}
+
+fn check_options(o: &Options) -> Result<(), Error> {
+    let bad = |name, value, why| Err(Error::BadOption { name, value, why });
+    let positive = |x: Real| x.is_finite() && x > 0.0;
+    if let Some(w) = o.w_l0 {
+        if !positive(w) {
+            return bad("w-l0", w, "must be a positive number");
+        }
+    }
+    if !positive(o.w_h0) {
+        return bad("w-h0", o.w_h0, "must be a positive number");
+    }
+    if !(o.s_l.is_finite() && o.s_l >= 1.0) {
+        return bad("s-l", o.s_l, "must be at least 1");
+    }
+    if !positive(o.max_w_l) {
+        return bad("max-w-l", o.max_w_l, "must be a positive number");
+    }
+    if !(o.max_w_h.is_finite() && o.max_w_h >= o.w_h0) {
+        return bad("max-w-h", o.max_w_h, "must be at least w-h0");
+    }
+    if !(o.target_ratio.is_finite() && o.target_ratio > 0.0 && o.target_ratio < 1.0) {
+        return bad("target-ratio", o.target_ratio, "must be in (0, 1)");
+    }
+    if o.max_iterations == 0 {
+        return bad("max-iterations", 0.0, "must be at least 1");
+    }
+    Ok(())
+}

@@ -116,7 +116,7 @@ impl AxisGrid {
         // Shift the ray off the lattice of shared edges and vertices by a tiny, irrational,
         // axis-specific offset, so a point on a triangulation diagonal is not counted twice.
         let k = 1e-9 * (self.axis + 1) as Real;
-        let pu = p[self.u] + k * 0.707_106_781_186_547_6 * self.cell[0] * self.res as Real;
+        let pu = p[self.u] + k * std::f64::consts::FRAC_1_SQRT_2 * self.cell[0] * self.res as Real;
         let pv = p[self.v] + k * 0.577_215_664_901_532_9 * self.cell[1] * self.res as Real;
         if pu < self.min[0] || pv < self.min[1] {
             return 0;

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use rig_ir::{EdgeKind, Frame, MeshGraph};
+use rig_ir::{Contracted, EdgeKind, Frame, MeshGraph};
 use stage_cli::{input_name, CliError};
 
 /// Prints any meshrig frame (from a file or stdin) as a summary, as JSON (`--json`), or
@@ -22,10 +22,15 @@ struct Cli {
     /// Print the whole frame as JSON on stdout.
     #[arg(long, conflicts_with = "obj")]
     json: bool,
-    /// Write the frame's geometry as OBJ to PATH (`-` for stdout). For a mesh-graph: the
-    /// welded mesh in the user's units, joining edges as `l` lines.
+    /// Write the frame's geometry as OBJ to PATH (`-` for stdout), in the user's units.
+    /// mesh-graph: the welded mesh, joining edges as `l` lines; contracted: the contracted
+    /// mesh (or, with `--iteration`, a kept iteration).
     #[arg(long, value_name = "PATH")]
     obj: Option<PathBuf>,
+    /// With `--obj` on a contracted frame written with `contract --keep-iterations`: export
+    /// iteration K (1 = after the first step; 0 = the input mesh).
+    #[arg(long, value_name = "K", requires = "obj")]
+    iteration: Option<usize>,
 }
 
 fn main() -> ExitCode {
@@ -44,6 +49,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         let r = match &frame {
             Frame::SourceMesh(m) => serde_json::to_writer(&mut w, m),
             Frame::MeshGraph(g) => serde_json::to_writer(&mut w, g),
+            Frame::Contracted(c) => serde_json::to_writer(&mut w, c),
         };
         r.map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
         writeln!(w)
@@ -51,10 +57,18 @@ fn run(cli: Cli) -> Result<(), CliError> {
             .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
         return Ok(());
     }
+    if cli.iteration.is_some() && !matches!(frame, Frame::Contracted(_)) {
+        return Err(CliError::msg(format!(
+            "{}: --iteration needs a contracted frame, this is a {} frame",
+            input_name(path),
+            frame.kind().name()
+        )));
+    }
     if let Some(obj) = &cli.obj {
         let text = match &frame {
             Frame::SourceMesh(m) => obj_text(&m.positions, &m.triangles, &[]),
             Frame::MeshGraph(g) => graph_obj(g),
+            Frame::Contracted(c) => contracted_obj(c, cli.iteration)?,
         };
         if obj.as_os_str() == "-" {
             let mut out = std::io::stdout().lock();
@@ -89,7 +103,18 @@ fn summary(frame: &Frame, shown: &str) -> String {
                 m.uvs.len()
             );
         }
-        Frame::MeshGraph(g) => {
+        Frame::MeshGraph(g) => graph_summary(&mut s, g),
+        Frame::Contracted(c) => {
+            graph_summary(&mut s, &c.graph);
+            contracted_summary(&mut s, c);
+        }
+    }
+    s
+}
+
+fn graph_summary(s: &mut String, g: &MeshGraph) {
+    {
+        {
             let _ = writeln!(
                 s,
                 "  source mesh `{}` ({}): {} positions, {} triangles, {} normals, {} uvs",
@@ -123,7 +148,69 @@ fn summary(frame: &Frame, shown: &str) -> String {
             s.push_str(&mesh_graph::report_text(&g.report));
         }
     }
-    s
+}
+
+fn contracted_summary(s: &mut String, c: &Contracted) {
+    let p = c.params;
+    let _ = writeln!(
+        s,
+        "  contraction: {} after {} iterations; W_L0 {:.4}, W_H0 {}, s_L {}, stop below {:e} of the initial {}",
+        c.stop.describe(),
+        c.iterations.len(),
+        p.w_l0,
+        p.w_h0,
+        p.s_l,
+        p.target_ratio,
+        if p.by_volume { "volume" } else { "area" }
+    );
+    let _ = writeln!(
+        s,
+        "  {:>4} {:>9} {:>9} {:>10} {:>10} {:>10} {:>10} {:>8}",
+        "iter", "W_L", "mean W_H", "volume", "area", "|LV| rms", "mean step", "uniform"
+    );
+    for it in &c.iterations {
+        let vol = if p.by_volume { format!("{:.3e}", it.volume_ratio) } else { "-".to_string() };
+        let _ = writeln!(
+            s,
+            "  {:>4} {:>9.2} {:>9.2} {:>10} {:>10.3e} {:>10.3e} {:>10.3e} {:>8}",
+            it.iteration,
+            it.w_l,
+            it.mean_w_h,
+            vol,
+            it.area_ratio,
+            it.laplacian_rms,
+            it.mean_step,
+            it.uniform_rows
+        );
+    }
+    if !c.kept_iterations.is_empty() {
+        let _ = writeln!(
+            s,
+            "  kept iterations: {} (export one with --obj PATH --iteration K)",
+            c.kept_iterations.len()
+        );
+    }
+}
+
+fn contracted_obj(c: &Contracted, iteration: Option<usize>) -> Result<String, CliError> {
+    let g = &c.graph;
+    let pos: &[[f64; 3]] = match iteration {
+        None => &c.positions,
+        Some(0) => &g.welded.positions,
+        Some(k) if k <= c.kept_iterations.len() => &c.kept_iterations[k - 1],
+        Some(k) => {
+            return Err(CliError::msg(if c.kept_iterations.is_empty() {
+                format!("--iteration {k}: this frame kept no iterations (run contract with --keep-iterations)")
+            } else {
+                format!(
+                    "--iteration {k}: this frame kept iterations 1 to {}",
+                    c.kept_iterations.len()
+                )
+            }))
+        }
+    };
+    let user: Vec<[f64; 3]> = pos.iter().map(|&p| g.normalization.to_user(p)).collect();
+    Ok(obj_text(&user, &g.welded.triangles, &[]))
 }
 
 fn graph_obj(g: &MeshGraph) -> String {

@@ -255,3 +255,114 @@ impl System {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rig_ir::{GraphEdge, GraphReport, Normalization, SourceMesh, WeldedMesh};
+
+    /// An octahedron with one vertex pulled out, and a far vertex joined by a joining edge.
+    fn graph() -> MeshGraph {
+        let positions = vec![
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.3, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.2, 0.1, -1.0],
+            [3.0, 0.0, 0.0],
+        ];
+        let triangles = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        let mut edges: Vec<GraphEdge> = Vec::new();
+        for t in &triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+                edges.push(GraphEdge { a, b, kind: EdgeKind::Mesh });
+            }
+        }
+        edges.push(GraphEdge { a: 0, b: 6, kind: EdgeKind::Joining });
+        edges.sort_by_key(|e| (e.a, e.b));
+        edges.dedup_by_key(|e| (e.a, e.b));
+        MeshGraph {
+            source: SourceMesh::default(),
+            welded: WeldedMesh { positions, triangles, vertex_of_source: vec![] },
+            normalization: Normalization::IDENTITY,
+            edges,
+            removed_edges: vec![],
+            report: GraphReport::default(),
+        }
+    }
+
+    fn cot_at(a: Vec3, b: Vec3, c: Vec3) -> Real {
+        // cot of the angle at a, straight from the definition: cos / sin.
+        let (u, v) = (sub(b, a), sub(c, a));
+        dot(u, v) / norm(rig_geom::cross(u, v))
+    }
+
+    #[test]
+    fn normal_matrix_matches_dense_assembly() {
+        let g = graph();
+        let n = g.welded.positions.len();
+        let v = &g.welded.positions;
+        let mut sys = System::new(&g);
+        let uniform = sys.fill_laplacian(v, &g.welded.triangles, 1e-12);
+        assert_eq!(uniform, 0);
+        // Dense L: cot weights opposite each edge, joining edge weight 1.
+        let mut l = vec![vec![0.0; n]; n];
+        for t in &g.welded.triangles {
+            for k in 0..3 {
+                let (a, i, j) = (t[k] as usize, t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+                let c = cot_at(v[a], v[i], v[j]).max(0.0);
+                l[i][j] += c;
+                l[j][i] += c;
+            }
+        }
+        l[0][6] = 1.0;
+        l[6][0] = 1.0;
+        for i in 0..n {
+            let s: Real = (0..n).filter(|&j| j != i).map(|j| l[i][j]).sum();
+            l[i][i] = -s;
+        }
+        let (wl, wh) = (3.0, [1.0, 2.0, 0.5, 1.5, 1.0, 1.0, 4.0]);
+        sys.fill_normal_matrix(wl, &wh);
+        let a = sys.matrix();
+        let (sym, val) = a.parts();
+        let mut got = vec![vec![0.0; n]; n];
+        for col in 0..n {
+            for k in sym.col_ptr()[col]..sym.col_ptr()[col + 1] {
+                got[sym.row_idx()[k]][col] = val[k];
+            }
+        }
+        for r in 0..n {
+            for c in 0..=r {
+                let mut want: Real = (0..n).map(|k| l[k][r] * l[k][c]).sum::<Real>() * wl * wl;
+                if r == c {
+                    want += wh[r] * wh[r];
+                }
+                assert!(
+                    (got[r][c] - want).abs() < 1e-9 * (1.0 + want.abs()),
+                    "A[{r}][{c}] = {} want {want}",
+                    got[r][c]
+                );
+            }
+        }
+        // L·1 = 0 and |L v| agrees with the dense product.
+        let norms = sys.apply_norms(v);
+        for i in 0..n {
+            let lv: Vec<Real> = (0..3).map(|c| (0..n).map(|j| l[i][j] * v[j][c]).sum()).collect();
+            assert!(
+                (norms[i] - (lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2]).sqrt()).abs() < 1e-9
+            );
+            assert!(l[i].iter().sum::<Real>().abs() < 1e-12);
+        }
+    }
+}

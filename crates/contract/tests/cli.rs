@@ -1,0 +1,97 @@
+//! The `contract` binary: frames in and out, and its errors.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures").join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("contract-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn graph_frame(obj: &str) -> Vec<u8> {
+    let m = mesh_io::load_bytes(obj.as_bytes(), "m", Some(mesh_io::Format::Obj), None).unwrap();
+    rig_ir::encode_frame(&mesh_graph::run(m, &Default::default()).unwrap()).unwrap()
+}
+
+/// Runs contract on `input` (stdin) with `-o dir/out.bin`; returns (code, stderr, out exists).
+fn run(dir: &Path, input: &[u8], args: &[&str]) -> (Option<i32>, String, bool) {
+    let out = dir.join("out.bin");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_contract"))
+        .args(args)
+        .arg("-o")
+        .arg(&out)
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(input).unwrap();
+    let o = child.wait_with_output().unwrap();
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
+}
+
+#[test]
+fn contracts_a_graph_frame_into_a_contracted_frame() {
+    let d = tmp("ok");
+    let m = mesh_io::load_path(&fixture("bob_small.ply"), None).unwrap();
+    let frame = rig_ir::encode_frame(&mesh_graph::run(m, &Default::default()).unwrap()).unwrap();
+    let (code, err, exists) = run(&d, &frame, &[]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(exists);
+    assert!(err.contains("iteration  1:") && err.contains("converged"), "{err}");
+    let c: rig_ir::Contracted =
+        rig_ir::decode_payload(&std::fs::read(d.join("out.bin")).unwrap()).unwrap();
+    assert_eq!(c.positions.len(), 250);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn wrong_kind_is_refused_without_output() {
+    let d = tmp("kind");
+    let m = mesh_io::load_path(&fixture("bob_small.ply"), None).unwrap();
+    let g = mesh_graph::run(m, &Default::default()).unwrap();
+    let c = contract::run(g, &Default::default()).unwrap();
+    let frame = rig_ir::encode_frame(&c).unwrap();
+    let (code, err, exists) = run(&d, &frame, &["-q"]);
+    assert_eq!(code, Some(1));
+    assert_eq!(err.trim(), "contract: error: <stdin>: expected a mesh-graph frame, got a contracted frame from `contract`");
+    assert!(!exists);
+    let (code, err, exists) = run(&d, &std::fs::read(fixture("bob_small.ply")).unwrap(), &["-q"]);
+    assert_eq!(code, Some(1));
+    assert!(err.contains("looks like a mesh file: run `mesh-graph` on it first"), "{err}");
+    assert!(!exists);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_mesh_with_no_area_cannot_be_contracted() {
+    // Distinct vertices on one line: mesh-graph keeps the (zero-area) triangles.
+    let obj = "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nv 4 0 0\nf 1 2 3\nf 2 3 4\nf 3 4 5\nf 1 3 5\nf 1 2 5\n";
+    let d = tmp("flat");
+    let (code, err, exists) = run(&d, &graph_frame(obj), &["-q"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("zero area"), "{err}");
+    assert_eq!(err.lines().count(), 1);
+    assert!(!exists);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn invalid_options_are_refused() {
+    let d = tmp("opts");
+    let m = mesh_io::load_path(&fixture("bob_small.ply"), None).unwrap();
+    let frame = rig_ir::encode_frame(&mesh_graph::run(m, &Default::default()).unwrap()).unwrap();
+    let (code, err, exists) = run(&d, &frame, &["-q", "--s-l", "0.5"]);
+    assert_eq!(code, Some(1));
+    assert!(err.contains("s-l = 0.5 is invalid"), "{err}");
+    assert!(!exists);
+    let (code, _, _) = run(&d, &frame, &["--max-iterations", "-3"]);
+    assert_eq!(code, Some(2));
+    std::fs::remove_dir_all(&d).unwrap();
+}

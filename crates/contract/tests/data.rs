@@ -1,0 +1,158 @@
+//! `contract` on every dev mesh of `../shared/data` and on the fixtures.
+
+use std::path::{Path, PathBuf};
+
+use rig_geom::InsideTester;
+use rig_ir::{Contracted, StopReason};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
+}
+
+/// `../shared/data`, or `$MESHRIG_DATA`; required when `MESHRIG_REQUIRE_DATA=1`.
+fn shared_data() -> Option<PathBuf> {
+    let dir = std::env::var_os("MESHRIG_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("../shared/data"));
+    if dir.join("MANIFEST.tsv").is_file() {
+        return Some(dir);
+    }
+    assert_ne!(
+        std::env::var("MESHRIG_REQUIRE_DATA").as_deref(),
+        Ok("1"),
+        "MESHRIG_REQUIRE_DATA=1 but {} is missing",
+        dir.display()
+    );
+    None
+}
+
+fn contract_file(path: &Path, options: &contract::Options) -> Contracted {
+    let source = mesh_io::load_path(path, None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    contract::run(graph, options).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Fraction of contracted vertices inside the original (welded, normalised) surface.
+fn inside_fraction(c: &Contracted) -> f64 {
+    let w = &c.graph.welded;
+    let tester = InsideTester::new(&w.positions, &w.triangles);
+    let inside = c.positions.iter().filter(|p| tester.contains(**p)).count();
+    inside as f64 / c.positions.len() as f64
+}
+
+fn dev_meshes(data: &Path) -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    for dir in [
+        "meshes",
+        "rigged/elephant",
+        "rigged/riggedsimple",
+        "rigged/simpleskin",
+        "rigged/test_animation",
+        "rigged/webxr_hand_left",
+    ] {
+        for e in std::fs::read_dir(data.join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            // koala_1600k is for the benchmark, not for tests.
+            if (name.ends_with(".obj") || name.ends_with(".off") || name.ends_with(".ply"))
+                && !name.contains("1600k")
+            {
+                v.push(p);
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// Every dev mesh contracts without NaN, without a reverted step, within the iteration
+/// limit, to a fraction of its area. The extent of the result and, for closed meshes, the
+/// fraction of contracted vertices inside the original surface are printed as measurements:
+/// they are known to be poor (see the README: limbs shorten and the torso contracts into a
+/// membrane spanning concavities), and are not asserted until the method is improved.
+#[test]
+fn every_dev_mesh_contracts_finitely() {
+    let Some(data) = shared_data() else { return };
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
+    for path in dev_meshes(&data) {
+        let c = contract_file(&path, &Default::default());
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        assert!(c.positions.iter().flatten().all(|x| x.is_finite()), "{name}: non-finite");
+        for s in &c.iterations {
+            for x in [s.w_l, s.mean_w_h, s.volume_ratio, s.area_ratio, s.laplacian_rms, s.mean_step]
+            {
+                assert!(x.is_finite(), "{name}: non-finite statistic in {s:?}");
+            }
+        }
+        let last = c.iterations.last().unwrap();
+        let closed = c.params.by_volume;
+        let inside = if closed { inside_fraction(&c) } else { f64::NAN };
+        let extent = rig_geom::Aabb::of_points(&c.positions).diagonal();
+        rows.push(format!(
+            "{name:<28} {:?} after {:>2} iterations, volume {:.2e}, area {:.2e}, extent {extent:.3}, inside {inside:.3}",
+            c.stop, c.iterations.len(), last.volume_ratio, last.area_ratio
+        ));
+        if c.stop == StopReason::Reverted {
+            failures.push(format!("{name}: a step was reverted"));
+        }
+        if c.iterations.len() > 20 {
+            failures.push(format!("{name}: {} iterations", c.iterations.len()));
+        }
+        if last.area_ratio > 0.6 {
+            failures.push(format!("{name}: area ratio {:.3} after contraction", last.area_ratio));
+        }
+    }
+    eprintln!("{}", rows.join("\n"));
+    assert!(rows.len() >= 16, "only {} meshes", rows.len());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn first_iteration_already_contracts() {
+    for name in ["cat_lowres.obj", "hand_lowres.obj", "bob_small.ply"] {
+        let c = contract_file(&root().join("fixtures").join(name), &Default::default());
+        let first = c.iterations[0];
+        assert!(
+            first.area_ratio < 0.9,
+            "{name}: first step kept {:.3} of the area",
+            first.area_ratio
+        );
+    }
+}
+
+#[test]
+fn scale_and_translation_do_not_change_the_result() {
+    let path = root().join("fixtures/spot_triangulated.obj");
+    let base = mesh_io::load_path(&path, None).unwrap();
+    let run = |s: f64, t: [f64; 3]| {
+        let mut m = base.clone();
+        for p in &mut m.positions {
+            *p = [p[0] * s + t[0], p[1] * s + t[1], p[2] * s + t[2]];
+        }
+        let g = mesh_graph::run(m, &Default::default()).unwrap();
+        contract::run(g, &Default::default()).unwrap()
+    };
+    let a = run(1.0, [0.0; 3]);
+    for (s, t) in [(1e-3, [3.0, -1.0, 2.0]), (1e3, [-500.0, 20.0, 1e4])] {
+        let b = run(s, t);
+        assert_eq!(a.iterations.len(), b.iterations.len());
+        // Mapped back to user units and compared relative to the diagonal.
+        let diag = 1.0 / b.graph.normalization.scale;
+        for (p, q) in a.positions.iter().zip(&b.positions) {
+            let qa = b.graph.normalization.to_user(*q);
+            let expect = a.graph.normalization.to_user(*p);
+            let expect = [expect[0] * s + t[0], expect[1] * s + t[1], expect[2] * s + t[2]];
+            assert!(rig_geom::dist(qa, expect) / diag < 1e-6, "scale {s}: {qa:?} vs {expect:?}");
+        }
+    }
+}
+
+#[test]
+fn two_runs_give_identical_frames() {
+    let path = root().join("fixtures/cat_lowres.obj");
+    let opts = contract::Options { keep_iterations: true, ..Default::default() };
+    let a = rig_ir::encode_frame(&contract_file(&path, &opts)).unwrap();
+    let b = rig_ir::encode_frame(&contract_file(&path, &opts)).unwrap();
+    assert!(a == b, "frames differ");
+}

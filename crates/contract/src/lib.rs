@@ -260,3 +260,22 @@ fn check_options(o: &Options) -> Result<(), Error> {
     }
     Ok(())
 }
+
+/// The normal matrix `A = W_L⁰² LᵀL + W_H⁰²` of the first iteration with default options,
+/// lower triangle in CSC (`#W × #W`). For solver benchmarks: it is exactly what [`run`]
+/// factorises first.
+pub fn first_normal_matrix(graph: &MeshGraph) -> faer::sparse::SparseColMat<usize, Real> {
+    let v = &graph.welded.positions;
+    let tris = &graph.welded.triangles;
+    let area: Real = tris
+        .iter()
+        .map(|t| rig_geom::triangle_area(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]))
+        .sum();
+    let mean_area = area / tris.len() as Real;
+    let mut sys = laplacian::System::new(graph);
+    sys.fill_laplacian(v, tris, 1e-10 * mean_area);
+    let o = Options::default();
+    let w_l0 = o.w_l0.unwrap_or(1.0 / (10.0 * mean_area.sqrt()));
+    sys.fill_normal_matrix(w_l0, &vec![o.w_h0; v.len()]);
+    sys.matrix().clone()
+}

@@ -8,12 +8,16 @@ fn inspect() -> Command {
     Command::new(env!("CARGO_BIN_EXE_rig-inspect"))
 }
 
-/// The `mesh-graph` binary, built beside this one by `cargo test --workspace`.
-fn mesh_graph_bin() -> PathBuf {
+/// A stage binary built beside this one by `cargo test --workspace`.
+fn stage_bin(name: &str) -> PathBuf {
     let here = Path::new(env!("CARGO_BIN_EXE_rig-inspect"));
-    let p = here.with_file_name(format!("mesh-graph{}", std::env::consts::EXE_SUFFIX));
+    let p = here.with_file_name(format!("{name}{}", std::env::consts::EXE_SUFFIX));
     assert!(p.is_file(), "{} missing: run the tests with `cargo test --workspace`", p.display());
     p
+}
+
+fn mesh_graph_bin() -> PathBuf {
+    stage_bin("mesh-graph")
 }
 
 fn fixture(name: &str) -> PathBuf {
@@ -127,5 +131,60 @@ fn truncated_future_and_foreign_frames_are_refused() {
         "looks like an OBJ mesh: run `mesh-graph` on it first",
     );
     rejected(b"", "input is empty");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn contracted_frame_from_a_three_stage_pipe() {
+    // mesh-graph bob_small.ply | contract --keep-iterations | rig-inspect
+    let mut mg = Command::new(mesh_graph_bin())
+        .arg(fixture("bob_small.ply"))
+        .arg("-q")
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let d = tmp("contracted");
+    let c = d.join("c.bin");
+    let st = Command::new(stage_bin("contract"))
+        .args(["-q", "--keep-iterations", "-o"])
+        .arg(&c)
+        .stdin(mg.stdout.take().unwrap())
+        .status()
+        .unwrap();
+    assert!(mg.wait().unwrap().success() && st.success());
+    let out = inspect().arg(&c).output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("contracted frame") && text.contains("contraction: converged"), "{text}");
+    let kept: usize = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("kept iterations: "))
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|k| k.parse().ok())
+        .expect("kept iterations line");
+    assert!(kept >= 1);
+    // Each kept iteration exports, the one past the end is a clear error.
+    let obj = d.join("it.obj");
+    assert!(inspect()
+        .arg(&c)
+        .arg("--obj")
+        .arg(&obj)
+        .arg("--iteration")
+        .arg(kept.to_string())
+        .status()
+        .unwrap()
+        .success());
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(text.lines().filter(|l| l.starts_with("v ")).count(), 250);
+    let bad = inspect()
+        .arg(&c)
+        .arg("--obj")
+        .arg(&obj)
+        .arg("--iteration")
+        .arg((kept + 1).to_string())
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains(&format!("kept iterations 1 to {kept}")), "{err}");
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -4,8 +4,10 @@
 //!   (release) and run them as a pipeline on MESH (default: the bundled cat).
 //! - `cargo xtask bench [--quick]`: criterion benches, then a size-series table of each
 //!   stage binary's wall time and peak memory.
+//! - `cargo xtask golden`: regenerate the golden outputs the tests compare against.
 
 mod bench;
+mod golden;
 mod pipeline;
 
 use std::path::{Path, PathBuf};
@@ -22,6 +24,7 @@ tasks:
                                           (default: fixtures/cat_lowres.obj)
   bench [--quick]                         criterion benches (skipped with --quick),
                                           then a size-series table of the stage binaries
+  golden                                  regenerate the golden outputs the tests compare
 ";
 
 fn main() -> ExitCode {
@@ -29,6 +32,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("pipeline") => pipeline::run(&args[1..]),
         Some("bench") => bench::run(&args[1..]),
+        Some("golden") => golden::run(&args[1..]),
         Some("-h" | "--help" | "help") => {
             print!("{USAGE}");
             return ExitCode::SUCCESS;

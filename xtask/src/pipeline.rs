@@ -1,7 +1,8 @@
 //! `cargo xtask pipeline`: every existing stage, in order, on one mesh.
 //!
 //! Without `--keep` the stages are connected by OS pipes, exactly as a user's shell would;
-//! with `--keep DIR` each stage writes its frame into DIR and the next one reads it.
+//! with `--keep DIR` each stage writes its frame into DIR, with a picture of it
+//! (`rig-inspect --png`), and the next one reads it.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -107,6 +108,18 @@ fn run_kept(
         }
         if i + 1 == stages.len() {
             std::fs::copy(&target, out).map_err(|e| format!("{}: {e}", out.display()))?;
+        }
+        if *stage != "collada-write" {
+            let png = dir.join(format!("{stem}.{}.png", extension(stage)));
+            let st = Command::new(bin.join("rig-inspect"))
+                .arg(&target)
+                .arg("--png")
+                .arg(&png)
+                .status()
+                .map_err(|e| format!("cannot start rig-inspect: {e}"))?;
+            if !st.success() {
+                return Err(format!("rig-inspect --png failed on {}", target.display()));
+            }
         }
         input = target;
     }

@@ -29,8 +29,34 @@ struct Cli {
     obj: Option<PathBuf>,
     /// With `--obj` on a contracted frame written with `contract --keep-iterations`: export
     /// iteration K (1 = after the first step; 0 = the input mesh).
-    #[arg(long, value_name = "K", requires = "obj")]
+    #[arg(long, value_name = "K")]
     iteration: Option<usize>,
+    /// Render the frame to a PNG: mesh-graph: the shaded welded mesh with joining edges
+    /// (orange), removed spurious edges (magenta) and boundary edges (red); contracted: the
+    /// original mesh translucent with the contracted mesh inside.
+    #[arg(long, value_name = "PATH", conflicts_with_all = ["json", "obj"])]
+    png: Option<PathBuf>,
+    /// Camera for --png [front, side, top, iso; default: a 2×2 sheet of all four].
+    #[arg(long, value_name = "VIEW", value_parser = parse_view, requires = "png")]
+    view: Option<rig_render::View>,
+    /// Image width and height in pixels for --png.
+    #[arg(long, value_name = "PIXELS", default_value_t = 1024, value_parser = clap::value_parser!(u32).range(64..=8192), requires = "png")]
+    size: u32,
+    /// The model's up axis for --png [y, z].
+    #[arg(long, value_name = "AXIS", default_value = "y", value_parser = parse_up, requires = "png")]
+    up: rig_render::Up,
+}
+
+fn parse_view(s: &str) -> Result<rig_render::View, String> {
+    rig_render::View::parse(s).ok_or_else(|| format!("unknown view `{s}` (front, side, top, iso)"))
+}
+
+fn parse_up(s: &str) -> Result<rig_render::Up, String> {
+    match s {
+        "y" | "Y" => Ok(rig_render::Up::Y),
+        "z" | "Z" => Ok(rig_render::Up::Z),
+        _ => Err(format!("unknown up axis `{s}` (y, z)")),
+    }
 }
 
 fn main() -> ExitCode {
@@ -57,12 +83,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
             .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
         return Ok(());
     }
+    if cli.iteration.is_some() && cli.obj.is_none() && cli.png.is_none() {
+        return Err(CliError::msg("--iteration goes with --obj or --png"));
+    }
     if cli.iteration.is_some() && !matches!(frame, Frame::Contracted(_)) {
         return Err(CliError::msg(format!(
             "{}: --iteration needs a contracted frame, this is a {} frame",
             input_name(path),
             frame.kind().name()
         )));
+    }
+    if let Some(png) = &cli.png {
+        let bytes = render_png(&frame, &cli)?;
+        return stage_cli::write_atomic(png, &bytes);
     }
     if let Some(obj) = &cli.obj {
         let text = match &frame {
@@ -192,9 +225,10 @@ fn contracted_summary(s: &mut String, c: &Contracted) {
     }
 }
 
-fn contracted_obj(c: &Contracted, iteration: Option<usize>) -> Result<String, CliError> {
+/// The positions of a contracted frame: the result, or kept iteration `k` (0 = input).
+fn contracted_positions(c: &Contracted, iteration: Option<usize>) -> Result<&[[f64; 3]], CliError> {
     let g = &c.graph;
-    let pos: &[[f64; 3]] = match iteration {
+    Ok(match iteration {
         None => &c.positions,
         Some(0) => &g.welded.positions,
         Some(k) if k <= c.kept_iterations.len() => &c.kept_iterations[k - 1],
@@ -208,9 +242,115 @@ fn contracted_obj(c: &Contracted, iteration: Option<usize>) -> Result<String, Cl
                 )
             }))
         }
-    };
+    })
+}
+
+fn contracted_obj(c: &Contracted, iteration: Option<usize>) -> Result<String, CliError> {
+    let g = &c.graph;
+    let pos = contracted_positions(c, iteration)?;
     let user: Vec<[f64; 3]> = pos.iter().map(|&p| g.normalization.to_user(p)).collect();
     Ok(obj_text(&user, &g.welded.triangles, &[]))
+}
+
+/// Edges used by exactly one welded triangle.
+fn boundary_edges(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
+    let mut e: Vec<[u32; 2]> = triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| [t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])]))
+        .collect();
+    e.sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < e.len() {
+        let mut j = i + 1;
+        while j < e.len() && e[j] == e[i] {
+            j += 1;
+        }
+        if j - i == 1 {
+            out.push(e[i]);
+        }
+        i = j;
+    }
+    out
+}
+
+fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
+    use rig_render::Layer;
+    const MESH: [f32; 3] = [0.62, 0.72, 0.88];
+    let g = match frame {
+        Frame::MeshGraph(g) => &**g,
+        Frame::Contracted(c) => &c.graph,
+        Frame::SourceMesh(_) => {
+            return Err(CliError::msg(
+                "--png: a source-mesh frame has nothing to render; run mesh-graph",
+            ))
+        }
+    };
+    let w = &g.welded;
+    let bbox = rig_geom::Aabb::of_points(&w.positions);
+    let line = (cli.size as f32 / 512.0).max(1.0);
+    let joining: Vec<[u32; 2]> =
+        g.edges.iter().filter(|e| e.kind == EdgeKind::Joining).map(|e| [e.a, e.b]).collect();
+    let boundary = boundary_edges(&w.triangles);
+    let graph_edges: Vec<[u32; 2]> = g.edges.iter().map(|e| [e.a, e.b]).collect();
+    let contracted_pos;
+    let layers: Vec<Layer<'_>> = match frame {
+        Frame::Contracted(c) => {
+            contracted_pos = contracted_positions(c, cli.iteration)?;
+            // A contracted mesh is mostly degenerate (curves, sheets): its edges show it.
+            vec![
+                Layer::Mesh {
+                    positions: &w.positions,
+                    triangles: &w.triangles,
+                    color: [0.5, 0.53, 0.58],
+                    alpha: 0.3,
+                },
+                Layer::Mesh {
+                    positions: contracted_pos,
+                    triangles: &w.triangles,
+                    color: [0.92, 0.36, 0.25],
+                    alpha: 1.0,
+                },
+                Layer::Lines {
+                    positions: contracted_pos,
+                    segments: &graph_edges,
+                    color: [0.75, 0.15, 0.1],
+                    width: line,
+                },
+            ]
+        }
+        _ => vec![
+            Layer::Mesh {
+                positions: &w.positions,
+                triangles: &w.triangles,
+                color: MESH,
+                alpha: 1.0,
+            },
+            Layer::Lines {
+                positions: &w.positions,
+                segments: &boundary,
+                color: [0.85, 0.1, 0.1],
+                width: line,
+            },
+            Layer::Lines {
+                positions: &w.positions,
+                segments: &g.removed_edges,
+                color: [0.8, 0.1, 0.8],
+                width: line,
+            },
+            Layer::Lines {
+                positions: &w.positions,
+                segments: &joining,
+                color: [1.0, 0.55, 0.0],
+                width: 2.0 * line,
+            },
+        ],
+    };
+    let img = match cli.view {
+        Some(v) => rig_render::render(&layers, &bbox, v, cli.up, cli.size, cli.size),
+        None => rig_render::contact_sheet(&layers, &bbox, cli.up, cli.size),
+    };
+    Ok(img.to_png())
 }
 
 fn graph_obj(g: &MeshGraph) -> String {

@@ -188,3 +188,56 @@ fn contracted_frame_from_a_three_stage_pipe() {
     assert!(err.contains(&format!("kept iterations 1 to {kept}")), "{err}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The golden picture: bob_small's mesh-graph frame as a 256-pixel contact sheet. Refresh
+/// with `cargo xtask golden` after an intended rendering change, and look at it.
+#[test]
+fn png_matches_the_golden_picture_and_is_deterministic() {
+    let d = tmp("png");
+    let g = d.join("g.bin");
+    assert!(Command::new(mesh_graph_bin())
+        .arg(fixture("bob_small.ply"))
+        .arg("-o")
+        .arg(&g)
+        .arg("-q")
+        .status()
+        .unwrap()
+        .success());
+    let (a, b) = (d.join("a.png"), d.join("b.png"));
+    for p in [&a, &b] {
+        let st = inspect().arg(&g).arg("--png").arg(p).args(["--size", "256"]).status().unwrap();
+        assert!(st.success());
+    }
+    let bytes = std::fs::read(&a).unwrap();
+    assert_eq!(bytes, std::fs::read(&b).unwrap(), "two renders differ");
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/bob_small_graph.png");
+    assert!(
+        bytes == std::fs::read(&golden).unwrap(),
+        "differs from {}; run `cargo xtask golden` if intended",
+        golden.display()
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn png_errors_are_clear() {
+    let d = tmp("pngerr");
+    let g = d.join("g.bin");
+    assert!(Command::new(mesh_graph_bin())
+        .arg(fixture("bob_small.ply"))
+        .arg("-o")
+        .arg(&g)
+        .arg("-q")
+        .status()
+        .unwrap()
+        .success());
+    let out = d.join("x.png");
+    let o = inspect().arg(&g).arg("--png").arg(&out).args(["--iteration", "2"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--iteration needs a contracted frame"));
+    assert!(!out.exists());
+    let o = inspect().arg(&g).arg("--png").arg(&out).args(["--view", "below"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown view `below`"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

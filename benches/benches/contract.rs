@@ -1,21 +1,14 @@
 //! Criterion bench of stage 2 (the whole contraction, default options) on the fixtures
 //! and, when `../shared/data` is present, armadillo (29k faces) and koala (100k faces).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
 fn bench(c: &mut Criterion) {
-    let mut paths: Vec<PathBuf> = ["bob_small.ply", "cat_lowres.obj"]
-        .iter()
-        .map(|m| root().join("fixtures").join(m))
-        .collect();
-    let data = std::env::var_os("MESHRIG_DATA")
-        .map_or_else(|| root().join("../shared/data"), PathBuf::from);
+    let mut paths: Vec<PathBuf> =
+        ["bob_small.ply", "cat_lowres.obj"].iter().map(|m| test_data::fixture(m)).collect();
+    let data = test_data::shared_data().unwrap_or_default();
     for m in ["armadillo_29k.obj", "koala_100k.obj"] {
         let p = data.join("meshes").join(m);
         if p.is_file() {

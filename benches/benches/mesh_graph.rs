@@ -1,21 +1,16 @@
 //! Criterion benches of stage 1: loading (per format) and graph building, on the bundled
 //! fixtures and, when `../shared/data` is present, on the 100k and 1.6M-face koala.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 fn meshes() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = ["bob_small.ply", "spot_triangulated.obj", "cat_lowres.obj"]
         .iter()
-        .map(|m| root().join("fixtures").join(m))
+        .map(|m| test_data::fixture(m))
         .collect();
-    let data = std::env::var_os("MESHRIG_DATA")
-        .map_or_else(|| root().join("../shared/data"), PathBuf::from);
+    let data = test_data::shared_data().unwrap_or_default();
     for m in ["koala_100k.obj", "koala_1600k_subdiv.ply.gz"] {
         let p = data.join("meshes").join(m);
         if p.is_file() {

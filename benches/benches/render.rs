@@ -1,19 +1,12 @@
 //! Criterion bench of `rig-render`: the mesh-graph picture (shaded mesh, 1024²) of cat and,
 //! when `../shared/data` is present, of the 1.6M-face koala; one view and the 2×2 sheet.
 
-use std::path::{Path, PathBuf};
-
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rig_render::{Layer, Up, View};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
 fn bench(c: &mut Criterion) {
-    let mut paths = vec![root().join("fixtures/cat_lowres.obj")];
-    let data = std::env::var_os("MESHRIG_DATA")
-        .map_or_else(|| root().join("../shared/data"), PathBuf::from);
+    let mut paths = vec![test_data::fixture("cat_lowres.obj")];
+    let data = test_data::shared_data().unwrap_or_default();
     let big = data.join("meshes/koala_1600k_subdiv.ply.gz");
     if big.is_file() {
         paths.push(big);

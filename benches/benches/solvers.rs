@@ -7,7 +7,7 @@
 //! the one-time analysis is timed apart. Meshes: cat (7.9k vertices), armadillo (14.6k),
 //! koala (50k) when `../shared/data` is present.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -15,14 +15,9 @@ use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 use faer::Side;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
 fn meshes() -> Vec<(String, PathBuf)> {
-    let mut v = vec![("cat 7.9k".to_string(), root().join("fixtures/cat_lowres.obj"))];
-    let data = std::env::var_os("MESHRIG_DATA")
-        .map_or_else(|| root().join("../shared/data"), PathBuf::from);
+    let mut v = vec![("cat 7.9k".to_string(), test_data::fixture("cat_lowres.obj"))];
+    let data = test_data::shared_data().unwrap_or_default();
     for (n, m) in [("armadillo 14.6k", "armadillo_29k.obj"), ("koala 50k", "koala_100k.obj")] {
         let p = data.join("meshes").join(m);
         if p.is_file() {

@@ -4,9 +4,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures").join(name)
-}
+use test_data::fixture;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("contract-cli-{}-{name}", std::process::id()));

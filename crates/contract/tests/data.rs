@@ -5,26 +5,7 @@ use std::path::{Path, PathBuf};
 use rig_geom::InsideTester;
 use rig_ir::{Contracted, StopReason};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
-
-/// `../shared/data`, or `$MESHRIG_DATA`; required when `MESHRIG_REQUIRE_DATA=1`.
-fn shared_data() -> Option<PathBuf> {
-    let dir = std::env::var_os("MESHRIG_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("../shared/data"));
-    if dir.join("MANIFEST.tsv").is_file() {
-        return Some(dir);
-    }
-    assert_ne!(
-        std::env::var("MESHRIG_REQUIRE_DATA").as_deref(),
-        Ok("1"),
-        "MESHRIG_REQUIRE_DATA=1 but {} is missing",
-        dir.display()
-    );
-    None
-}
+use test_data::{root, shared_data};
 
 fn contract_file(path: &Path, options: &contract::Options) -> Contracted {
     let source = mesh_io::load_path(path, None).unwrap();

@@ -20,9 +20,7 @@ fn mesh_graph_bin() -> PathBuf {
     stage_bin("mesh-graph")
 }
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures").join(name)
-}
+use test_data::fixture;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rig-inspect-{}-{name}", std::process::id()));

@@ -6,28 +6,10 @@ use std::path::{Path, PathBuf};
 
 use rig_ir::MeshGraph;
 
-pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
+pub use test_data::{root as workspace_root, shared_data};
 
 pub fn fixtures() -> PathBuf {
     workspace_root().join("fixtures")
-}
-
-/// `../shared/data` (or `$MESHRIG_DATA`). `None` if absent; panics if absent while
-/// `MESHRIG_REQUIRE_DATA=1` (as CI sets), so a missing data set fails instead of skipping.
-pub fn shared_data() -> Option<PathBuf> {
-    let dir = std::env::var_os("MESHRIG_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace_root().join("../shared/data"));
-    if dir.join("MANIFEST.tsv").is_file() {
-        return Some(dir);
-    }
-    if std::env::var("MESHRIG_REQUIRE_DATA").as_deref() == Ok("1") {
-        panic!("MESHRIG_REQUIRE_DATA=1 but {} has no MANIFEST.tsv", dir.display());
-    }
-    eprintln!("note: {} not found; set MESHRIG_DATA to run the data tests", dir.display());
-    None
 }
 
 /// Rows of a tab-separated file with a header line, as (header, rows).

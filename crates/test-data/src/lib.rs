@@ -1,0 +1,37 @@
+//! Where tests and benches find meshes: the bundled `fixtures/` and the shared data set
+//! (`../shared/data` beside the workspace, or `$MESHRIG_DATA`).
+//!
+//! With `MESHRIG_REQUIRE_DATA=1` (as CI sets) a missing data set is a panic, so tests that
+//! need it fail instead of skipping.
+
+use std::path::{Path, PathBuf};
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+    here.join("../..").canonicalize().unwrap_or_else(|_| here.join("../.."))
+}
+
+/// A file in `fixtures/`.
+pub fn fixture(name: &str) -> PathBuf {
+    root().join("fixtures").join(name)
+}
+
+/// The shared data set, if present (see the crate docs for when absence panics).
+pub fn shared_data() -> Option<PathBuf> {
+    let dir = std::env::var_os("MESHRIG_DATA")
+        .map_or_else(|| root().join("../shared/data"), PathBuf::from);
+    if dir.join("MANIFEST.tsv").is_file() {
+        return Some(dir);
+    }
+    if std::env::var("MESHRIG_REQUIRE_DATA").as_deref() == Ok("1") {
+        panic!("MESHRIG_REQUIRE_DATA=1 but {} has no MANIFEST.tsv", dir.display());
+    }
+    eprintln!("note: {} not found; set MESHRIG_DATA to run the data tests", dir.display());
+    None
+}
+
+/// `meshes/NAME` of the shared data set, if present.
+pub fn shared_mesh(name: &str) -> Option<PathBuf> {
+    shared_data().map(|d| d.join("meshes").join(name)).filter(|p| p.is_file())
+}

@@ -8,16 +8,23 @@
 //! ```
 //!
 //! with L the robust cotangent Laplacian of the current positions ([`laplacian`]),
-//! W_L a scalar and W_H a per-vertex diagonal. After each step `W_L ← s_L·W_L` (capped)
+//! W_L a scalar and W_H a per-vertex diagonal. With `medial_weight = μ > 0` a third term
+//! `W_M² |V' − M|²`, `W_M = μ·W_L`, attracts every vertex to its medial point M on the
+//! original surface ([`medial`], shrinking balls), as mean-curvature skeletons do
+//! (Tagliasacchi, Alhashim, Olson, Zhang, SGP 2012, doi:10.1111/j.1467-8659.2012.03167.x):
+//! the system becomes `(W_L² LᵀL + W_H² + W_M²) V' = W_H² V + W_M² M`. Without it the
+//! contraction bridges concavities and, once W_L dominates, straightens the skeleton into
+//! chords that swallow limbs (measured on the dev set; see the README). After each step `W_L ← s_L·W_L` (capped)
 //! and `W_H,i ← W_H⁰·√(A⁰_i / Aᵗ_i)` (capped), A_i the one-ring area. One sparse
 //! Cholesky per iteration: the fill-reducing ordering and symbolic factorisation are
 //! computed once, only the numeric factorisation repeats (faer, supernodal).
 //!
-//! Stops at the first of: volume ratio (area ratio for open meshes) below the target, the
-//! iteration limit, or a bad step (non-finite, exploding, or not factorisable), in which
+//! Stops at the first of: volume ratio (area ratio for open meshes) below the target, a
+//! mean step below `min_step` (the flow has come to rest), the iteration limit, or a bad step (non-finite, exploding, or not factorisable), in which
 //! case the last good positions are kept.
 
 mod laplacian;
+mod medial;
 
 use std::time::{Duration, Instant};
 
@@ -42,6 +49,10 @@ pub struct Options {
     /// Stop when volume (area, for open meshes) falls below this fraction of the start.
     pub target_ratio: Real,
     pub max_iterations: u32,
+    /// Medial attraction μ (`W_M = μ·W_L`); 0 is plain Au et al.
+    pub medial_weight: Real,
+    /// Stop once a step moves vertices less than this on average (normalised units).
+    pub min_step: Real,
     /// Keep every iteration's positions in the frame (debugging).
     pub keep_iterations: bool,
 }
@@ -56,6 +67,8 @@ impl Default for Options {
             max_w_h: 1e4,
             target_ratio: 1e-5,
             max_iterations: 20,
+            medial_weight: 0.5,
+            min_step: 5e-4,
             keep_iterations: false,
         }
     }
@@ -118,9 +131,18 @@ pub fn run_with_progress(
         max_w_h: options.max_w_h,
         target_ratio: options.target_ratio,
         max_iterations: options.max_iterations,
+        medial_weight: options.medial_weight,
+        min_step: options.min_step,
         by_volume,
     };
 
+    let medial = if params.medial_weight > 0.0 {
+        // Normals point outward for a positively oriented closed mesh.
+        let sign = if volume(&v0, tris) < 0.0 { -1.0 } else { 1.0 };
+        medial::medial_points(&v0, tris, sign)
+    } else {
+        Vec::new()
+    };
     let mut sys = laplacian::System::new(&graph);
     let symbolic = SymbolicLlt::try_new(sys.matrix().symbolic(), Side::Lower)
         .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
@@ -134,12 +156,21 @@ pub fn run_with_progress(
 
     for it in 0..params.max_iterations {
         let uniform_rows = sys.fill_laplacian(&v, tris, area_eps);
-        sys.fill_normal_matrix(w_l, &w_h);
+        let w_m = params.medial_weight * w_l;
+        let diag: Vec<Real> = if medial.is_empty() {
+            w_h.clone()
+        } else {
+            w_h.iter().map(|h| (h * h + w_m * w_m).sqrt()).collect()
+        };
+        sys.fill_normal_matrix(w_l, &diag);
         let t_fact = Instant::now();
         let step = Llt::try_new_with_symbolic(symbolic.clone(), sys.matrix().as_ref(), Side::Lower)
             .map_err(|e| format!("numeric factorisation: {e}"))
             .and_then(|llt| {
-                let mut rhs = Mat::from_fn(n, 3, |i, c| w_h[i] * w_h[i] * v[i][c]);
+                let mut rhs = Mat::from_fn(n, 3, |i, c| {
+                    let m = if medial.is_empty() { 0.0 } else { w_m * w_m * medial[i][c] };
+                    w_h[i] * w_h[i] * v[i][c] + m
+                });
                 llt.solve_in_place(rhs.as_mut());
                 let next: Vec<Vec3> =
                     (0..n).map(|i| [rhs[(i, 0)], rhs[(i, 1)], rhs[(i, 2)]]).collect();
@@ -179,6 +210,10 @@ pub fn run_with_progress(
         let ratio = if by_volume { s.volume_ratio } else { s.area_ratio };
         if ratio < params.target_ratio {
             stop = StopReason::Converged;
+            break;
+        }
+        if s.mean_step < params.min_step {
+            stop = StopReason::Stationary;
             break;
         }
         // Update the weights for the next step.
@@ -255,6 +290,12 @@ fn check_options(o: &Options) -> Result<(), Error> {
     if !(o.target_ratio.is_finite() && o.target_ratio > 0.0 && o.target_ratio < 1.0) {
         return bad("target-ratio", o.target_ratio, "must be in (0, 1)");
     }
+    if !(o.medial_weight.is_finite() && o.medial_weight >= 0.0) {
+        return bad("medial-weight", o.medial_weight, "must be 0 or positive");
+    }
+    if !(o.min_step.is_finite() && o.min_step >= 0.0) {
+        return bad("min-step", o.min_step, "must be 0 or positive");
+    }
     if o.max_iterations == 0 {
         return bad("max-iterations", 0.0, "must be at least 1");
     }
@@ -276,6 +317,7 @@ pub fn first_normal_matrix(graph: &MeshGraph) -> faer::sparse::SparseColMat<usiz
     sys.fill_laplacian(v, tris, 1e-10 * mean_area);
     let o = Options::default();
     let w_l0 = o.w_l0.unwrap_or(1.0 / (10.0 * mean_area.sqrt()));
-    sys.fill_normal_matrix(w_l0, &vec![o.w_h0; v.len()]);
+    let diag = (o.w_h0 * o.w_h0 + (o.medial_weight * w_l0).powi(2)).sqrt();
+    sys.fill_normal_matrix(w_l0, &vec![diag; v.len()]);
     sys.matrix().clone()
 }

@@ -29,7 +29,8 @@ fn run(dir: &Path, input: &[u8], args: &[&str]) -> (Option<i32>, String, bool) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    child.stdin.take().unwrap().write_all(input).unwrap();
+    // A usage error exits before reading stdin: a broken pipe here is expected then.
+    let _ = child.stdin.take().unwrap().write_all(input);
     let o = child.wait_with_output().unwrap();
     (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
 }
@@ -42,7 +43,10 @@ fn contracts_a_graph_frame_into_a_contracted_frame() {
     let (code, err, exists) = run(&d, &frame, &[]);
     assert_eq!(code, Some(0), "{err}");
     assert!(exists);
-    assert!(err.contains("iteration  1:") && err.contains("converged"), "{err}");
+    assert!(
+        err.contains("iteration  1:") && err.contains(" after ") && err.contains(" iterations"),
+        "{err}"
+    );
     let c: rig_ir::Contracted =
         rig_ir::decode_payload(&std::fs::read(d.join("out.bin")).unwrap()).unwrap();
     assert_eq!(c.positions.len(), 250);

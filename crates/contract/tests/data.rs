@@ -47,12 +47,11 @@ fn dev_meshes(data: &Path) -> Vec<PathBuf> {
 }
 
 /// Every dev mesh contracts without NaN, without a reverted step, within the iteration
-/// limit, to a fraction of its area. The extent of the result and, for closed meshes, the
-/// fraction of contracted vertices inside the original surface are printed as measurements:
-/// they are known to be poor (see the README: limbs shorten and the torso contracts into a
-/// membrane spanning concavities), and are not asserted until the method is improved.
+/// limit. Closed genus-0 meshes end with ≥ 95 % of their contracted vertices inside the
+/// original surface, and meshes of 2000+ vertices keep ≥ 60 % of their extent (no limb is
+/// swallowed). Genus > 0 (bob) is measured and printed: its loop still shrinks.
 #[test]
-fn every_dev_mesh_contracts_finitely() {
+fn every_dev_mesh_contracts_finitely_inside_and_keeps_its_extent() {
     let Some(data) = shared_data() else { return };
     let mut rows = Vec::new();
     let mut failures = Vec::new();
@@ -67,7 +66,10 @@ fn every_dev_mesh_contracts_finitely() {
             }
         }
         let last = c.iterations.last().unwrap();
-        let closed = c.params.by_volume;
+        let r = &c.graph.report.repaired;
+        let closed = c.params.by_volume && r.nonmanifold_edges == 0;
+        let euler = r.vertices as i64 - r.edges as i64 + r.triangles as i64;
+        let genus0 = euler == 2 * r.components as i64;
         let inside = if closed { inside_fraction(&c) } else { f64::NAN };
         let extent = rig_geom::Aabb::of_points(&c.positions).diagonal();
         rows.push(format!(
@@ -80,8 +82,14 @@ fn every_dev_mesh_contracts_finitely() {
         if c.iterations.len() > 20 {
             failures.push(format!("{name}: {} iterations", c.iterations.len()));
         }
-        if last.area_ratio > 0.6 {
+        if !(last.area_ratio < 1.0) {
             failures.push(format!("{name}: area ratio {:.3} after contraction", last.area_ratio));
+        }
+        if closed && genus0 && inside < 0.95 {
+            failures.push(format!("{name}: only {inside:.3} of contracted vertices inside"));
+        }
+        if c.positions.len() >= 2000 && extent < 0.6 {
+            failures.push(format!("{name}: contracted to extent {extent:.3}"));
         }
     }
     eprintln!("{}", rows.join("\n"));

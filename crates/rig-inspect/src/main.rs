@@ -187,14 +187,16 @@ fn contracted_summary(s: &mut String, c: &Contracted) {
     let p = c.params;
     let _ = writeln!(
         s,
-        "  contraction: {} after {} iterations; W_L0 {:.4}, W_H0 {}, s_L {}, stop below {:e} of the initial {}",
+        "  contraction: {} after {} iterations; W_L0 {:.4}, W_H0 {}, s_L {}, medial weight {}, stop below {:e} of the initial {} or at steps under {:e}",
         c.stop.describe(),
         c.iterations.len(),
         p.w_l0,
         p.w_h0,
         p.s_l,
+        p.medial_weight,
         p.target_ratio,
-        if p.by_volume { "volume" } else { "area" }
+        if p.by_volume { "volume" } else { "area" },
+        p.min_step
     );
     let _ = writeln!(
         s,

@@ -152,6 +152,8 @@ pub struct MeshGraph {
 pub enum StopReason {
     /// Volume (closed meshes) or area (open meshes) fell below the target ratio.
     Converged,
+    /// Steps became smaller than the rest threshold: the flow has come to rest.
+    Stationary,
     /// The iteration limit was reached.
     MaxIterations,
     /// A step was non-finite, blew up, or the system could not be factorised; the last
@@ -163,6 +165,7 @@ impl StopReason {
     pub fn describe(self) -> &'static str {
         match self {
             StopReason::Converged => "converged (volume/area ratio below target)",
+            StopReason::Stationary => "came to rest (mean step below threshold)",
             StopReason::MaxIterations => "iteration limit reached",
             StopReason::Reverted => "stopped at a bad step; kept the last good positions",
         }
@@ -199,6 +202,9 @@ pub struct ContractParams {
     pub max_w_h: Real,
     pub target_ratio: Real,
     pub max_iterations: u32,
+    /// Medial attraction μ (W_M = μ·W_L); 0 = none.
+    pub medial_weight: Real,
+    pub min_step: Real,
     /// Whether the stop test used volume (closed) or area (open).
     pub by_volume: bool,
 }

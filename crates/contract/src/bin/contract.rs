@@ -37,6 +37,12 @@ struct Cli {
     /// Stop after this many iterations.
     #[arg(long, value_name = "N", default_value_t = contract::Options::default().max_iterations)]
     max_iterations: u32,
+    /// Attraction to the medial axis, μ (W_M = μ·W_L); 0 is plain Au et al. 2008.
+    #[arg(long, value_name = "MU", default_value_t = contract::Options::default().medial_weight)]
+    medial_weight: f64,
+    /// Stop once the mean step is below this (fraction of the bounding-box diagonal).
+    #[arg(long, value_name = "D", default_value_t = contract::Options::default().min_step)]
+    min_step: f64,
     /// Keep every iteration's positions in the frame (see `rig-inspect --iteration`).
     #[arg(long)]
     keep_iterations: bool,
@@ -66,6 +72,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
         max_w_h: cli.max_w_h,
         target_ratio: cli.target_ratio,
         max_iterations: cli.max_iterations,
+        medial_weight: cli.medial_weight,
+        min_step: cli.min_step,
         keep_iterations: cli.keep_iterations,
     };
     let out = contract::run_with_progress(graph, &options, &mut |p| {

@@ -25,6 +25,7 @@
 
 mod laplacian;
 mod medial;
+mod proxy;
 
 use std::time::{Duration, Instant};
 
@@ -53,6 +54,10 @@ pub struct Options {
     pub medial_weight: Real,
     /// Stop once a step moves vertices less than this on average (normalised units).
     pub min_step: Real,
+    /// Meshes with more welded vertices than this are contracted on a simplified proxy of
+    /// about `proxy_vertices` vertices, and the result is mapped back; 0 never does.
+    pub proxy_above: usize,
+    pub proxy_vertices: usize,
     /// Keep every iteration's positions in the frame (debugging).
     pub keep_iterations: bool,
 }
@@ -69,6 +74,8 @@ impl Default for Options {
             max_iterations: 20,
             medial_weight: 0.5,
             min_step: 5e-4,
+            proxy_above: 100_000,
+            proxy_vertices: 25_000,
             keep_iterations: false,
         }
     }
@@ -105,6 +112,59 @@ pub fn run_with_progress(
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Contracted, Error> {
     check_options(options)?;
+    let n = graph.welded.positions.len();
+    if options.proxy_above > 0 && n > options.proxy_above && options.proxy_vertices < n {
+        if let Some(pg) = proxy::build(&graph, options.proxy_vertices) {
+            let closed = graph.report.repaired.boundary_edges == 0;
+            let core = contract_graph(&pg, options, closed, progress)?;
+            let pn = pg.normalization;
+            let rest: Vec<Vec3> = pg.welded.positions.iter().map(|&p| pn.to_user(p)).collect();
+            let back = |moved: &[Vec3]| {
+                let moved: Vec<Vec3> = moved.iter().map(|&p| pn.to_user(p)).collect();
+                proxy::map_back(&graph.welded.positions, &rest, &moved)
+            };
+            let positions = back(&core.positions);
+            let kept_iterations = core.kept_iterations.iter().map(|k| back(k)).collect();
+            let params = ContractParams { proxy_vertices: rest.len() as u64, ..core.params };
+            return Ok(Contracted {
+                graph,
+                positions,
+                params,
+                iterations: core.iterations,
+                stop: core.stop,
+                kept_iterations,
+            });
+        }
+    }
+    let closed = graph.report.repaired.boundary_edges == 0;
+    let core = contract_graph(&graph, options, closed, progress)?;
+    Ok(Contracted {
+        graph,
+        positions: core.positions,
+        params: core.params,
+        iterations: core.iterations,
+        stop: core.stop,
+        kept_iterations: core.kept_iterations,
+    })
+}
+
+/// What contracting one graph produced.
+struct Core {
+    positions: Vec<Vec3>,
+    params: ContractParams,
+    iterations: Vec<IterationStats>,
+    stop: StopReason,
+    kept_iterations: Vec<Vec<Vec3>>,
+}
+
+/// Contracts one graph; `closed` says whether the surface it stands for is closed (a proxy
+/// of a closed mesh may have holes of its own).
+fn contract_graph(
+    graph: &MeshGraph,
+    options: &Options,
+    closed: bool,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Core, Error> {
     let start = Instant::now();
     let tris = &graph.welded.triangles;
     let v0 = graph.welded.positions.clone();
@@ -133,17 +193,29 @@ pub fn run_with_progress(
         max_iterations: options.max_iterations,
         medial_weight: options.medial_weight,
         min_step: options.min_step,
+        proxy_vertices: 0,
         by_volume,
     };
 
     let medial = if params.medial_weight > 0.0 {
         // Normals point outward for a positively oriented closed mesh.
         let sign = if volume(&v0, tris) < 0.0 { -1.0 } else { 1.0 };
-        medial::medial_points(&v0, tris, sign)
+        let mut m = medial::medial_points(&v0, tris, sign);
+        if closed {
+            // A medial point outside a closed surface comes from a bad normal (folds,
+            // non-manifold spots): such a vertex gets no medial target.
+            let tester = rig_geom::InsideTester::new(&v0, tris);
+            for (mi, &p) in m.iter_mut().zip(&v0) {
+                if !tester.contains(*mi) {
+                    *mi = p;
+                }
+            }
+        }
+        m
     } else {
         Vec::new()
     };
-    let mut sys = laplacian::System::new(&graph);
+    let mut sys = laplacian::System::new(graph);
     let symbolic = SymbolicLlt::try_new(sys.matrix().symbolic(), Side::Lower)
         .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
 
@@ -228,7 +300,7 @@ pub fn run_with_progress(
             };
         }
     }
-    Ok(Contracted { graph, positions: v, params, iterations: stats, stop, kept_iterations: kept })
+    Ok(Core { positions: v, params, iterations: stats, stop, kept_iterations: kept })
 }
 
 /// A step is bad if it is not finite or flies far outside the unit-diagonal start.
@@ -298,6 +370,9 @@ fn check_options(o: &Options) -> Result<(), Error> {
     }
     if o.max_iterations == 0 {
         return bad("max-iterations", 0.0, "must be at least 1");
+    }
+    if o.proxy_above > 0 && o.proxy_vertices < 1000 {
+        return bad("proxy-vertices", o.proxy_vertices as Real, "must be at least 1000");
     }
     Ok(())
 }

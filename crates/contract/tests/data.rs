@@ -145,3 +145,30 @@ fn two_runs_give_identical_frames() {
     let b = rig_ir::encode_frame(&contract_file(&path, &opts)).unwrap();
     assert!(a == b, "frames differ");
 }
+
+/// The proxy path, forced on the cat (7.9k vertices) with a 3000-vertex proxy: the mapped
+/// result stays inside and close to the direct contraction.
+#[test]
+fn proxy_contraction_agrees_with_the_direct_one() {
+    let path = test_data::fixture("cat_lowres.obj");
+    let direct = contract_file(&path, &Default::default());
+    let opts = contract::Options { proxy_above: 5000, proxy_vertices: 3000, ..Default::default() };
+    let proxy = contract_file(&path, &opts);
+    assert!(
+        proxy.params.proxy_vertices > 2000 && proxy.params.proxy_vertices < 4000,
+        "{}",
+        proxy.params.proxy_vertices
+    );
+    assert_eq!(direct.params.proxy_vertices, 0);
+    assert_eq!(proxy.positions.len(), direct.positions.len());
+    let dev: Vec<f64> = proxy
+        .positions
+        .iter()
+        .zip(&direct.positions)
+        .map(|(a, b)| rig_geom::dist(*a, *b))
+        .collect();
+    let mean = dev.iter().sum::<f64>() / dev.len() as f64;
+    let max = dev.iter().copied().fold(0.0, f64::max);
+    assert!(mean < 0.03 && max < 0.15, "deviation from direct: mean {mean:.4}, max {max:.4}");
+    assert!(inside_fraction(&proxy) >= 0.95, "inside {:.3}", inside_fraction(&proxy));
+}

@@ -218,6 +218,13 @@ fn contracted_summary(s: &mut String, c: &Contracted) {
             it.uniform_rows
         );
     }
+    if p.proxy_vertices > 0 {
+        let _ = writeln!(
+            s,
+            "  contracted on a proxy of {} vertices, mapped back (statistics are the proxy's)",
+            p.proxy_vertices
+        );
+    }
     if !c.kept_iterations.is_empty() {
         let _ = writeln!(
             s,

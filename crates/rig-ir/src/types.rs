@@ -205,6 +205,9 @@ pub struct ContractParams {
     /// Medial attraction μ (W_M = μ·W_L); 0 = none.
     pub medial_weight: Real,
     pub min_step: Real,
+    /// Vertices of the simplified proxy the contraction ran on (0: the mesh itself).
+    /// Iteration statistics are then the proxy's.
+    pub proxy_vertices: u64,
     /// Whether the stop test used volume (closed) or area (open).
     pub by_volume: bool,
 }

@@ -43,6 +43,13 @@ struct Cli {
     /// Stop once the mean step is below this (fraction of the bounding-box diagonal).
     #[arg(long, value_name = "D", default_value_t = contract::Options::default().min_step)]
     min_step: f64,
+    /// Contract meshes with more welded vertices than this on a simplified proxy and map the
+    /// result back (0: never).
+    #[arg(long, value_name = "N", default_value_t = contract::Options::default().proxy_above)]
+    proxy_above: usize,
+    /// Size of that proxy, in vertices.
+    #[arg(long, value_name = "N", default_value_t = contract::Options::default().proxy_vertices)]
+    proxy_vertices: usize,
     /// Keep every iteration's positions in the frame (see `rig-inspect --iteration`).
     #[arg(long)]
     keep_iterations: bool,
@@ -58,11 +65,14 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
     let graph: MeshGraph = stage_cli::read_frame(path)?;
-    log.info(format_args!(
-        "{shown}: {} vertices, {} triangles",
-        graph.welded.positions.len(),
-        graph.welded.triangles.len()
-    ));
+    let n = graph.welded.positions.len();
+    log.info(format_args!("{shown}: {n} vertices, {} triangles", graph.welded.triangles.len()));
+    if cli.proxy_above > 0 && n > cli.proxy_above {
+        log.info(format_args!(
+            "contracting a proxy of about {} vertices (--proxy-above 0: the full mesh)",
+            cli.proxy_vertices
+        ));
+    }
     let by_volume = graph.report.repaired.boundary_edges == 0;
     let options = contract::Options {
         w_l0: cli.w_l0,
@@ -74,6 +84,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
         max_iterations: cli.max_iterations,
         medial_weight: cli.medial_weight,
         min_step: cli.min_step,
+        proxy_above: cli.proxy_above,
+        proxy_vertices: cli.proxy_vertices,
         keep_iterations: cli.keep_iterations,
     };
     let out = contract::run_with_progress(graph, &options, &mut |p| {

@@ -179,12 +179,13 @@ fn contract_graph(
         return Err(Error::NoArea);
     }
     let area_eps = 1e-10 * mean_area;
-    let by_volume = graph.report.repaired.boundary_edges == 0 && volume(&v0, tris).abs() > 1e-9;
-    let vol0 = volume(&v0, tris).abs();
+    let signed_vol0 = volume(&v0, tris);
+    let vol0 = signed_vol0.abs();
+    let by_volume = graph.report.repaired.boundary_edges == 0 && vol0 > 1e-9;
     let ring0 = ring_areas(&v0, tris, n);
 
     let params = ContractParams {
-        w_l0: options.w_l0.unwrap_or(1.0 / (10.0 * mean_area.sqrt())),
+        w_l0: options.w_l0.unwrap_or_else(|| default_w_l0(mean_area)),
         w_h0: options.w_h0,
         s_l: options.s_l,
         max_w_l: options.max_w_l,
@@ -199,7 +200,7 @@ fn contract_graph(
 
     let medial = if params.medial_weight > 0.0 {
         // Normals point outward for a positively oriented closed mesh.
-        let sign = if volume(&v0, tris) < 0.0 { -1.0 } else { 1.0 };
+        let sign = if signed_vol0 < 0.0 { -1.0 } else { 1.0 };
         let mut m = medial::medial_points(&v0, tris, sign);
         if closed {
             // A medial point outside a closed surface comes from a bad normal (folds,
@@ -303,6 +304,11 @@ fn contract_graph(
     Ok(Core { positions: v, params, iterations: stats, stop, kept_iterations: kept })
 }
 
+/// The default W_L⁰ = 1/(10·√Ā), Ā the mean face area of the normalised mesh (DESIGN 3.2).
+fn default_w_l0(mean_area: Real) -> Real {
+    1.0 / (10.0 * mean_area.sqrt())
+}
+
 /// A step is bad if it is not finite or flies far outside the unit-diagonal start.
 fn check_step(v: &[Vec3]) -> Result<(), String> {
     if let Some(i) = v.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
@@ -391,7 +397,7 @@ pub fn first_normal_matrix(graph: &MeshGraph) -> faer::sparse::SparseColMat<usiz
     let mut sys = laplacian::System::new(graph);
     sys.fill_laplacian(v, tris, 1e-10 * mean_area);
     let o = Options::default();
-    let w_l0 = o.w_l0.unwrap_or(1.0 / (10.0 * mean_area.sqrt()));
+    let w_l0 = o.w_l0.unwrap_or_else(|| default_w_l0(mean_area));
     let diag = (o.w_h0 * o.w_h0 + (o.medial_weight * w_l0).powi(2)).sqrt();
     sys.fill_normal_matrix(w_l0, &vec![diag; v.len()]);
     sys.matrix().clone()

@@ -22,6 +22,20 @@ fn mesh_graph_bin() -> PathBuf {
 
 use test_data::fixture;
 
+/// Runs the real mesh-graph on a fixture, writing `dir/g.bin`.
+fn graph_file(dir: &Path, fixture_name: &str) -> PathBuf {
+    let g = dir.join("g.bin");
+    let st = Command::new(mesh_graph_bin())
+        .arg(fixture(fixture_name))
+        .arg("-o")
+        .arg(&g)
+        .arg("-q")
+        .status()
+        .unwrap();
+    assert!(st.success(), "mesh-graph failed on {fixture_name}");
+    g
+}
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rig-inspect-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -50,15 +64,7 @@ fn pipe_from_mesh_graph_stdin_to_rig_inspect() {
 #[test]
 fn file_then_inspect_json_and_obj() {
     let d = tmp("file");
-    let g = d.join("g.bin");
-    let st = Command::new(mesh_graph_bin())
-        .arg(fixture("bob_small.ply"))
-        .arg("-o")
-        .arg(&g)
-        .arg("-q")
-        .status()
-        .unwrap();
-    assert!(st.success());
+    let g = graph_file(&d, "bob_small.ply");
     let out = inspect().arg(&g).output().unwrap();
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("250 vertices, 500 triangles"));
@@ -106,15 +112,7 @@ fn rejected(bytes: &[u8], needle: &str) {
 #[test]
 fn truncated_future_and_foreign_frames_are_refused() {
     let d = tmp("bad");
-    let g = d.join("g.bin");
-    assert!(Command::new(mesh_graph_bin())
-        .arg(fixture("spot_control_mesh.obj"))
-        .arg("-o")
-        .arg(&g)
-        .arg("-q")
-        .status()
-        .unwrap()
-        .success());
+    let g = graph_file(&d, "spot_control_mesh.obj");
     let full = std::fs::read(&g).unwrap();
     rejected(&full[..full.len() / 2], "<stdin>: mesh-graph frame is truncated or corrupt");
     rejected(&full[..5], "frame is truncated");
@@ -195,15 +193,7 @@ fn contracted_frame_from_a_three_stage_pipe() {
 #[test]
 fn png_matches_the_golden_picture_and_is_deterministic() {
     let d = tmp("png");
-    let g = d.join("g.bin");
-    assert!(Command::new(mesh_graph_bin())
-        .arg(fixture("bob_small.ply"))
-        .arg("-o")
-        .arg(&g)
-        .arg("-q")
-        .status()
-        .unwrap()
-        .success());
+    let g = graph_file(&d, "bob_small.ply");
     let (a, b) = (d.join("a.png"), d.join("b.png"));
     for p in [&a, &b] {
         let st = inspect().arg(&g).arg("--png").arg(p).args(["--size", "256"]).status().unwrap();
@@ -223,15 +213,7 @@ fn png_matches_the_golden_picture_and_is_deterministic() {
 #[test]
 fn png_errors_are_clear() {
     let d = tmp("pngerr");
-    let g = d.join("g.bin");
-    assert!(Command::new(mesh_graph_bin())
-        .arg(fixture("bob_small.ply"))
-        .arg("-o")
-        .arg(&g)
-        .arg("-q")
-        .status()
-        .unwrap()
-        .success());
+    let g = graph_file(&d, "bob_small.ply");
     let out = d.join("x.png");
     let o = inspect().arg(&g).arg("--png").arg(&out).args(["--iteration", "2"]).output().unwrap();
     assert_eq!(o.status.code(), Some(1));

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use rig_ir::{Contracted, EdgeKind, Frame, MeshGraph};
+use rig_ir::{Contracted, EdgeKind, Frame, MeshGraph, Skeleton};
 use stage_cli::{input_name, CliError};
 
 /// Prints any meshrig frame (from a file or stdin) as a summary, as JSON (`--json`), or
@@ -24,7 +24,7 @@ struct Cli {
     json: bool,
     /// Write the frame's geometry as OBJ to PATH (`-` for stdout), in the user's units.
     /// mesh-graph: the welded mesh, joining edges as `l` lines; contracted: the contracted
-    /// mesh (or, with `--iteration`, a kept iteration).
+    /// mesh (or, with `--iteration`, a kept iteration); skeleton: joints and bones as lines.
     #[arg(long, value_name = "PATH")]
     obj: Option<PathBuf>,
     /// With `--obj` on a contracted frame written with `contract --keep-iterations`: export
@@ -33,7 +33,8 @@ struct Cli {
     iteration: Option<usize>,
     /// Render the frame to a PNG: mesh-graph: the shaded welded mesh with joining edges
     /// (orange), removed spurious edges (magenta) and boundary edges (red); contracted: the
-    /// original mesh translucent with the contracted mesh inside.
+    /// original mesh translucent with the contracted mesh inside; skeleton: the mesh
+    /// translucent, bones (blue), joints (red), the root (green).
     #[arg(long, value_name = "PATH", conflicts_with_all = ["json", "obj"])]
     png: Option<PathBuf>,
     /// Camera for --png [front, side, top, iso; default: a 2×2 sheet of all four].
@@ -76,6 +77,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Frame::SourceMesh(m) => serde_json::to_writer(&mut w, m),
             Frame::MeshGraph(g) => serde_json::to_writer(&mut w, g),
             Frame::Contracted(c) => serde_json::to_writer(&mut w, c),
+            Frame::Skeleton(k) => serde_json::to_writer(&mut w, k),
         };
         r.map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
         writeln!(w)
@@ -102,6 +104,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Frame::SourceMesh(m) => obj_text(&m.positions, &m.triangles, &[]),
             Frame::MeshGraph(g) => graph_obj(g),
             Frame::Contracted(c) => contracted_obj(c, cli.iteration)?,
+            Frame::Skeleton(k) => skeleton_obj(k),
         };
         if obj.as_os_str() == "-" {
             let mut out = std::io::stdout().lock();
@@ -140,6 +143,74 @@ fn summary(frame: &Frame, shown: &str) -> String {
         Frame::Contracted(c) => {
             graph_summary(&mut s, &c.graph);
             contracted_summary(&mut s, c);
+        }
+        Frame::Skeleton(k) => {
+            graph_summary(&mut s, &k.contracted.graph);
+            contracted_summary(&mut s, &k.contracted);
+            skeleton_summary(&mut s, k);
+        }
+    }
+    s
+}
+
+fn skeleton_summary(s: &mut String, k: &Skeleton) {
+    let r = &k.report;
+    let _ = writeln!(
+        s,
+        "  skeleton: {} joints from a curve skeleton of {} nodes ({} short-edge merges below {:.2e}, {} half-edge collapses), {} loop edges cut",
+        k.joints.len(),
+        r.curve_nodes,
+        r.short_edge_merges,
+        r.short_edge_threshold,
+        r.half_edge_collapses,
+        r.loops_cut.len()
+    );
+    for cut in &r.loops_cut {
+        let _ = writeln!(
+            s,
+            "    loop cut between ({:.4}, {:.4}, {:.4}) and ({:.4}, {:.4}, {:.4})",
+            cut[0][0], cut[0][1], cut[0][2], cut[1][0], cut[1][1], cut[1][2]
+        );
+    }
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); k.joints.len()];
+    for (j, joint) in k.joints.iter().enumerate() {
+        if let Some(p) = joint.parent {
+            children[p as usize].push(j);
+        }
+    }
+    // Depth-first, indented by depth.
+    let mut stack = vec![(0usize, 0usize)];
+    while let Some((j, depth)) = stack.pop() {
+        let joint = &k.joints[j];
+        let p = joint.position;
+        let _ = writeln!(
+            s,
+            "  {:indent$}{} ({:.4}, {:.4}, {:.4}) {} vertices, volume {:.3e}",
+            "",
+            joint.name,
+            p[0],
+            p[1],
+            p[2],
+            joint.vertices.len(),
+            joint.volume,
+            indent = 2 * depth
+        );
+        for &c in children[j].iter().rev() {
+            stack.push((c, depth + 1));
+        }
+    }
+}
+
+/// Joints as vertices, bones as `l` lines (user units).
+fn skeleton_obj(k: &Skeleton) -> String {
+    let mut s =
+        String::from("# skeleton written by rig-inspect: joints as vertices, bones as lines\n");
+    for j in &k.joints {
+        let _ = writeln!(s, "v {} {} {}", j.position[0], j.position[1], j.position[2]);
+    }
+    for (i, j) in k.joints.iter().enumerate() {
+        if let Some(p) = j.parent {
+            let _ = writeln!(s, "l {} {}", p + 1, i + 1);
         }
     }
     s
@@ -289,6 +360,7 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
     let g = match frame {
         Frame::MeshGraph(g) => &**g,
         Frame::Contracted(c) => &c.graph,
+        Frame::Skeleton(k) => &k.contracted.graph,
         Frame::SourceMesh(_) => {
             return Err(CliError::msg(
                 "--png: a source-mesh frame has nothing to render; run mesh-graph",
@@ -303,7 +375,45 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
     let boundary = boundary_edges(&w.triangles);
     let graph_edges: Vec<[u32; 2]> = g.edges.iter().map(|e| [e.a, e.b]).collect();
     let contracted_pos;
+    let joint_pos: Vec<[f64; 3]>;
+    let bones: Vec<[u32; 2]>;
     let layers: Vec<Layer<'_>> = match frame {
+        Frame::Skeleton(k) => {
+            joint_pos =
+                k.joints.iter().map(|j| g.normalization.to_normalized(j.position)).collect();
+            bones = k
+                .joints
+                .iter()
+                .enumerate()
+                .filter_map(|(i, j)| j.parent.map(|p| [p, i as u32]))
+                .collect();
+            vec![
+                Layer::Mesh {
+                    positions: &w.positions,
+                    triangles: &w.triangles,
+                    color: [0.5, 0.53, 0.58],
+                    alpha: 0.3,
+                },
+                Layer::Lines {
+                    positions: &joint_pos,
+                    segments: &bones,
+                    color: [0.1, 0.25, 0.75],
+                    width: 2.0 * line,
+                },
+                Layer::Points {
+                    positions: &joint_pos,
+                    indices: None,
+                    color: [0.85, 0.2, 0.1],
+                    radius: 2.5 * line,
+                },
+                Layer::Points {
+                    positions: &joint_pos,
+                    indices: Some(&[0]),
+                    color: [0.1, 0.6, 0.1],
+                    radius: 5.0 * line,
+                },
+            ]
+        }
         Frame::Contracted(c) => {
             contracted_pos = contracted_positions(c, cli.iteration)?;
             // A contracted mesh is mostly degenerate (curves, sheets): its edges show it.

@@ -2,7 +2,7 @@
 
 use serde::{de::DeserializeOwned, Serialize};
 
-use crate::{Contracted, MeshGraph, SourceMesh, Validate, ValidationError};
+use crate::{Contracted, MeshGraph, Skeleton, SourceMesh, Validate, ValidationError};
 
 /// First four bytes of every frame.
 pub const MAGIC: [u8; 4] = *b"MRIG";
@@ -115,6 +115,9 @@ impl Payload for MeshGraph {
 impl Payload for Contracted {
     const KIND: PayloadKind = PayloadKind::Contracted;
 }
+impl Payload for Skeleton {
+    const KIND: PayloadKind = PayloadKind::Skeleton;
+}
 
 /// Any frame, for tools (like `rig-inspect`) that accept every kind.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,6 +125,7 @@ pub enum Frame {
     SourceMesh(Box<SourceMesh>),
     MeshGraph(Box<MeshGraph>),
     Contracted(Box<Contracted>),
+    Skeleton(Box<Skeleton>),
 }
 
 impl Frame {
@@ -130,6 +134,7 @@ impl Frame {
             Frame::SourceMesh(_) => PayloadKind::SourceMesh,
             Frame::MeshGraph(_) => PayloadKind::MeshGraph,
             Frame::Contracted(_) => PayloadKind::Contracted,
+            Frame::Skeleton(_) => PayloadKind::Skeleton,
         }
     }
 }
@@ -211,6 +216,7 @@ pub fn decode_frame(bytes: &[u8]) -> Result<Frame, FrameError> {
         PayloadKind::SourceMesh => Frame::SourceMesh(Box::new(decode_body(bytes)?)),
         PayloadKind::MeshGraph => Frame::MeshGraph(Box::new(decode_body(bytes)?)),
         PayloadKind::Contracted => Frame::Contracted(Box::new(decode_body(bytes)?)),
+        PayloadKind::Skeleton => Frame::Skeleton(Box::new(decode_body(bytes)?)),
         other => {
             return Err(FrameError::Corrupt {
                 kind: other,

@@ -224,3 +224,43 @@ pub struct Contracted {
     /// With `--keep-iterations`: the positions after each accepted iteration.
     pub kept_iterations: Vec<Vec<[Real; 3]>>,
 }
+
+/// One joint of the skeleton.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Joint {
+    /// Unique, `[A-Za-z_][A-Za-z0-9_]*`.
+    pub name: String,
+    /// In the user's units.
+    pub position: [Real; 3],
+    /// `None` only for the root.
+    pub parent: Option<u32>,
+    /// The welded vertices this joint represents (sorted).
+    pub vertices: Vec<u32>,
+    /// Volume of the region it represents (user units³, estimated).
+    pub volume: Real,
+}
+
+/// What `skeletonize` did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct SkeletonReport {
+    /// Edges shorter than this (normalised units) were merged first.
+    pub short_edge_threshold: Real,
+    pub short_edge_merges: u64,
+    pub half_edge_collapses: u64,
+    /// Nodes of the curve skeleton (when no face was left).
+    pub curve_nodes: u64,
+    /// Curve-skeleton edges removed to make a tree (joint indices after renumbering are
+    /// not stable for removed edges, so these are the two joints' positions, user units).
+    pub loops_cut: Vec<[[Real; 3]; 2]>,
+}
+
+/// Output of `skeletonize`: the contracted frame plus the joint tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Skeleton {
+    pub contracted: Contracted,
+    /// Parents come before children (the root is joint 0).
+    pub joints: Vec<Joint>,
+    /// For every welded vertex, its joint.
+    pub joint_of_vertex: Vec<u32>,
+    pub report: SkeletonReport,
+}

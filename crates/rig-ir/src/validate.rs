@@ -1,6 +1,6 @@
 //! Checks run on every payload after decoding and before encoding.
 
-use crate::{Contracted, MeshGraph, Real, SourceMesh, WeldedMesh};
+use crate::{Contracted, MeshGraph, Real, Skeleton, SourceMesh, WeldedMesh};
 
 /// A payload that breaks an invariant downstream code relies on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -23,6 +23,8 @@ pub enum ValidationError {
     BadScale(Real),
     #[error("mesh has no triangles")]
     NoTriangles,
+    #[error("joint {joint}: {why}")]
+    BadJoint { joint: usize, why: String },
 }
 
 /// Validation after decoding; see the crate docs.
@@ -171,6 +173,56 @@ impl Validate for Contracted {
                 });
             }
             finite("kept iteration position", it)?;
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Skeleton {
+    fn validate(&self) -> Result<(), ValidationError> {
+        self.contracted.validate()?;
+        let n = self.contracted.graph.welded.positions.len();
+        let bad = |joint: usize, why: String| Err(ValidationError::BadJoint { joint, why });
+        if self.joints.is_empty() {
+            return bad(0, "the skeleton has no joints".into());
+        }
+        if self.joint_of_vertex.len() != n {
+            return Err(ValidationError::LengthMismatch {
+                what: "joint_of_vertex",
+                got: self.joint_of_vertex.len(),
+                expected: n,
+            });
+        }
+        let mut seen = vec![false; n];
+        for (j, joint) in self.joints.iter().enumerate() {
+            if !joint.position.iter().all(|c| c.is_finite()) || !joint.volume.is_finite() {
+                return bad(j, "non-finite position or volume".into());
+            }
+            match joint.parent {
+                None if j != 0 => {
+                    return bad(j, "only joint 0 (the root) may lack a parent".into())
+                }
+                Some(_) if j == 0 => return bad(j, "the root has a parent".into()),
+                Some(p) if p as usize >= j => {
+                    return bad(j, format!("parent {p} does not come before its child"))
+                }
+                _ => {}
+            }
+            for &v in &joint.vertices {
+                if v as usize >= n || seen[v as usize] {
+                    return bad(j, format!("vertex {v} is out of range or in two joints"));
+                }
+                seen[v as usize] = true;
+                if self.joint_of_vertex[v as usize] as usize != j {
+                    return bad(j, format!("vertex {v} is listed here but mapped elsewhere"));
+                }
+            }
+        }
+        if let Some(v) = seen.iter().position(|s| !s) {
+            return Err(ValidationError::BadJoint {
+                joint: 0,
+                why: format!("vertex {v} belongs to no joint"),
+            });
         }
         Ok(())
     }

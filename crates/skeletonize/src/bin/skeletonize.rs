@@ -1,0 +1,62 @@
+//! `skeletonize`: reads a contracted frame, writes a skeleton frame.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use rig_ir::Contracted;
+use stage_cli::{input_name, CliError, IoArgs, Log};
+
+/// Stage 3 of meshrig: collapse the contracted mesh to a curve skeleton (Au et al. 2008),
+/// place each joint at the centre of the surface region it represents, pick the root (the
+/// largest region) and build the joint tree (loops are cut). Reads a contracted frame (from
+/// `contract`), writes a skeleton frame.
+///
+/// Example: mesh-graph cat.obj | contract | skeletonize | rig-inspect
+#[derive(Debug, Parser)]
+#[command(name = "skeletonize", version)]
+struct Cli {
+    #[command(flatten)]
+    io: IoArgs,
+    /// Merge contracted edges shorter than this × their median length first.
+    #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().short_edge_ratio)]
+    short_edge_ratio: f64,
+    /// Weight of the shape cost (Au et al.'s w_a).
+    #[arg(long, value_name = "W", default_value_t = skeletonize::Options::default().w_shape)]
+    w_shape: f64,
+    /// Weight of the sampling cost (Au et al.'s w_b).
+    #[arg(long, value_name = "W", default_value_t = skeletonize::Options::default().w_sampling)]
+    w_sampling: f64,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    stage_cli::run_main("skeletonize", || run(cli))
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    let log = Log::new("skeletonize", cli.io.quiet);
+    let path = cli.io.input.as_deref();
+    let shown = input_name(path);
+    let contracted: Contracted = stage_cli::read_frame(path)?;
+    let options = skeletonize::Options {
+        short_edge_ratio: cli.short_edge_ratio,
+        w_shape: cli.w_shape,
+        w_sampling: cli.w_sampling,
+    };
+    let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
+    let r = &s.report;
+    log.info(format_args!(
+        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes, {} loop edges cut",
+        r.short_edge_merges,
+        r.half_edge_collapses,
+        r.curve_nodes,
+        r.loops_cut.len()
+    ));
+    let size = stage_cli::write_frame(cli.io.output.as_deref(), &s)?;
+    log.done(format_args!(
+        "{} joints, {:.1} MiB frame",
+        s.joints.len(),
+        size as f64 / (1 << 20) as f64
+    ));
+    Ok(())
+}

@@ -1,0 +1,334 @@
+//! Connectivity surgery (Au et al. 2008, section 4): half-edge collapses of the contracted
+//! mesh in order of cost until no face is left, giving a curve skeleton whose every node
+//! remembers the welded vertices collapsed into it.
+//!
+//! Cost of collapsing i into j: `w_a · F_a + w_b · F_b`, with the shape term
+//! `F_a = p_jᵀ (Q_i + Q_j) p_j` (Q the sum over incident edges of `KᵀK`, K measuring the
+//! squared distance to the edge's line; Q_j ← Q_i + Q_j after a collapse) and the sampling
+//! term `F_b = |p_i − p_j| · Σ_{k∈N(i)} |p_i − p_k|`. Only edges that still bound a face are
+//! collapsed. A binary heap with per-node versions gives lazy invalidation: O(n log n).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use rig_geom::{cross, dist, norm, sub, FastSet, Real, Vec3};
+
+/// A packed symmetric 4×4 quadric: xx xy xz xw yy yz yw zz zw ww.
+type Quadric = [Real; 10];
+
+fn edge_quadric(pi: Vec3, pk: Vec3) -> Quadric {
+    let d = sub(pk, pi);
+    let l = norm(d);
+    if l == 0.0 {
+        return [0.0; 10];
+    }
+    let a = [d[0] / l, d[1] / l, d[2] / l];
+    let b = cross(a, pi);
+    // Rows of K (3×4): [a]× | −b.
+    let rows = [[0.0, -a[2], a[1], -b[0]], [a[2], 0.0, -a[0], -b[1]], [-a[1], a[0], 0.0, -b[2]]];
+    let mut q = [0.0; 10];
+    let idx = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 1), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3)];
+    for (k, &(r, c)) in idx.iter().enumerate() {
+        q[k] = rows.iter().map(|row| row[r] * row[c]).sum();
+    }
+    q
+}
+
+fn eval(q: &Quadric, p: Vec3) -> Real {
+    let (x, y, z) = (p[0], p[1], p[2]);
+    q[0] * x * x
+        + 2.0 * q[1] * x * y
+        + 2.0 * q[2] * x * z
+        + 2.0 * q[3] * x
+        + q[4] * y * y
+        + 2.0 * q[5] * y * z
+        + 2.0 * q[6] * y
+        + q[7] * z * z
+        + 2.0 * q[8] * z
+        + q[9]
+}
+
+/// The result: alive nodes with their members and the curve edges between them.
+#[derive(Debug)]
+pub(crate) struct Curve {
+    pub members: Vec<Vec<u32>>,
+    pub edges: Vec<[u32; 2]>,
+    pub collapses: u64,
+}
+
+pub(crate) struct Complex {
+    pos: Vec<Vec3>,
+    members: Vec<Vec<u32>>,
+    quadric: Vec<Quadric>,
+    nbr: Vec<Vec<u32>>,
+    faces: Vec<[u32; 3]>,
+    face_alive: Vec<bool>,
+    faces_of: Vec<Vec<u32>>,
+    face_keys: FastSet<[u32; 3]>,
+    alive: Vec<bool>,
+    version: Vec<u32>,
+    live_faces: usize,
+}
+
+fn key(t: [u32; 3]) -> [u32; 3] {
+    let mut k = t;
+    k.sort_unstable();
+    k
+}
+
+impl Complex {
+    /// `pos[i]`, `members[i]` per node; `edges` and `faces` between nodes (no self loops).
+    pub(crate) fn new(
+        pos: Vec<Vec3>,
+        members: Vec<Vec<u32>>,
+        edges: &[[u32; 2]],
+        faces: &[[u32; 3]],
+    ) -> Complex {
+        let n = pos.len();
+        let mut nbr: Vec<Vec<u32>> = vec![Vec::new(); n];
+        let add = |a: u32, b: u32, nbr: &mut Vec<Vec<u32>>| {
+            if a != b {
+                nbr[a as usize].push(b);
+                nbr[b as usize].push(a);
+            }
+        };
+        for &[a, b] in edges {
+            add(a, b, &mut nbr);
+        }
+        let mut face_keys = FastSet::default();
+        let mut kept = Vec::new();
+        for &f in faces {
+            if f[0] != f[1] && f[1] != f[2] && f[0] != f[2] && face_keys.insert(key(f)) {
+                kept.push(f);
+                for k in 0..3 {
+                    add(f[k], f[(k + 1) % 3], &mut nbr);
+                }
+            }
+        }
+        for l in &mut nbr {
+            l.sort_unstable();
+            l.dedup();
+        }
+        let mut faces_of = vec![Vec::new(); n];
+        for (fi, f) in kept.iter().enumerate() {
+            for &v in f {
+                faces_of[v as usize].push(fi as u32);
+            }
+        }
+        let quadric = (0..n)
+            .map(|i| {
+                let mut q = [0.0; 10];
+                for &k in &nbr[i] {
+                    let e = edge_quadric(pos[i], pos[k as usize]);
+                    for c in 0..10 {
+                        q[c] += e[c];
+                    }
+                }
+                q
+            })
+            .collect();
+        let live_faces = kept.len();
+        Complex {
+            pos,
+            members,
+            quadric,
+            nbr,
+            face_alive: vec![true; kept.len()],
+            faces: kept,
+            faces_of,
+            face_keys,
+            alive: vec![true; n],
+            version: vec![0; n],
+            live_faces,
+        }
+    }
+
+    fn bounds_a_face(&self, i: u32, j: u32) -> bool {
+        self.faces_of[i as usize]
+            .iter()
+            .any(|&f| self.face_alive[f as usize] && self.faces[f as usize].contains(&j))
+    }
+
+    fn cost(&self, i: u32, j: u32, w_shape: Real, w_sampling: Real) -> Real {
+        let (pi, pj) = (self.pos[i as usize], self.pos[j as usize]);
+        let (qi, qj) = (&self.quadric[i as usize], &self.quadric[j as usize]);
+        let mut q = [0.0; 10];
+        for c in 0..10 {
+            q[c] = qi[c] + qj[c];
+        }
+        let shape = eval(&q, pj).max(0.0);
+        let spread: Real =
+            self.nbr[i as usize].iter().map(|&k| dist(pi, self.pos[k as usize])).sum();
+        w_shape * shape + w_sampling * dist(pi, pj) * spread
+    }
+
+    /// Collapses until no face is left; returns the curve skeleton.
+    pub(crate) fn run(mut self, w_shape: Real, w_sampling: Real) -> Curve {
+        type Entry = Reverse<(u64, u32, u32, u32, u32)>;
+        let mut heap: BinaryHeap<Entry> = BinaryHeap::new();
+        let push = |c: &Complex, heap: &mut BinaryHeap<Entry>, i: u32, j: u32| {
+            if c.bounds_a_face(i, j) {
+                let cost = c.cost(i, j, w_shape, w_sampling);
+                heap.push(Reverse((
+                    cost.to_bits(),
+                    i,
+                    j,
+                    c.version[i as usize],
+                    c.version[j as usize],
+                )));
+            }
+        };
+        for i in 0..self.pos.len() as u32 {
+            for k in 0..self.nbr[i as usize].len() {
+                let j = self.nbr[i as usize][k];
+                push(&self, &mut heap, i, j);
+            }
+        }
+        let mut collapses = 0;
+        while self.live_faces > 0 {
+            let Some(Reverse((_, i, j, vi, vj))) = heap.pop() else {
+                // Every face still has edges: requeue them (only after stale drops).
+                let mut any = false;
+                for f in 0..self.faces.len() {
+                    if self.face_alive[f] {
+                        let t = self.faces[f];
+                        for k in 0..3 {
+                            push(&self, &mut heap, t[k], t[(k + 1) % 3]);
+                            push(&self, &mut heap, t[(k + 1) % 3], t[k]);
+                        }
+                        any = true;
+                    }
+                }
+                if any && !heap.is_empty() {
+                    continue;
+                }
+                break;
+            };
+            let (iu, ju) = (i as usize, j as usize);
+            if !self.alive[iu] || !self.alive[ju] {
+                continue;
+            }
+            if self.version[iu] != vi || self.version[ju] != vj {
+                // Lazy invalidation: a neighbourhood changed; requeue at the current cost.
+                push(&self, &mut heap, i, j);
+                continue;
+            }
+            if !self.bounds_a_face(i, j) {
+                continue;
+            }
+            self.collapse(i, j);
+            collapses += 1;
+            for k in 0..self.nbr[ju].len() {
+                let m = self.nbr[ju][k];
+                push(&self, &mut heap, j, m);
+                push(&self, &mut heap, m, j);
+            }
+        }
+        // Compact: alive nodes and their edges.
+        let mut new_id = vec![u32::MAX; self.pos.len()];
+        let mut members = Vec::new();
+        for i in 0..self.pos.len() {
+            if self.alive[i] {
+                new_id[i] = members.len() as u32;
+                members.push(std::mem::take(&mut self.members[i]));
+            }
+        }
+        let mut edges = Vec::new();
+        for i in 0..self.pos.len() {
+            if self.alive[i] {
+                for &k in &self.nbr[i] {
+                    if (i as u32) < k {
+                        edges.push([new_id[i], new_id[k as usize]]);
+                    }
+                }
+            }
+        }
+        Curve { members, edges, collapses }
+    }
+
+    /// Half-edge collapse of i into j (j keeps its position).
+    fn collapse(&mut self, i: u32, j: u32) {
+        let (iu, ju) = (i as usize, j as usize);
+        let moved = std::mem::take(&mut self.members[iu]);
+        self.members[ju].extend(moved);
+        let qi = self.quadric[iu];
+        for c in 0..10 {
+            self.quadric[ju][c] += qi[c];
+        }
+        let faces_i = std::mem::take(&mut self.faces_of[iu]);
+        for f in faces_i {
+            let fu = f as usize;
+            if !self.face_alive[fu] {
+                continue;
+            }
+            let old = self.faces[fu];
+            self.face_keys.remove(&key(old));
+            if old.contains(&j) {
+                self.face_alive[fu] = false;
+                self.live_faces -= 1;
+                continue;
+            }
+            let new = old.map(|v| if v == i { j } else { v });
+            if self.face_keys.insert(key(new)) {
+                self.faces[fu] = new;
+                self.faces_of[ju].push(f);
+                // The face's third vertex keeps f in its list already.
+            } else {
+                self.face_alive[fu] = false;
+                self.live_faces -= 1;
+            }
+        }
+        // Keep only live faces in j's list, so face tests stay proportional to live faces.
+        let alive = &self.face_alive;
+        self.faces_of[ju].retain(|&f| alive[f as usize]);
+        let nbr_i = std::mem::take(&mut self.nbr[iu]);
+        for k in nbr_i {
+            let ku = k as usize;
+            if let Ok(p) = self.nbr[ku].binary_search(&i) {
+                self.nbr[ku].remove(p);
+            }
+            if k != j {
+                if let Err(p) = self.nbr[ku].binary_search(&j) {
+                    self.nbr[ku].insert(p, j);
+                }
+                if let Err(p) = self.nbr[ju].binary_search(&k) {
+                    self.nbr[ju].insert(p, k);
+                }
+            }
+        }
+        self.alive[iu] = false;
+        self.version[ju] += 1;
+        for &k in &self.nbr[ju] {
+            self.version[k as usize] += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quadric_measures_squared_distance_to_the_edge_line() {
+        let q = edge_quadric([0.0, 0.0, 0.0], [2.0, 0.0, 0.0]);
+        assert!((eval(&q, [5.0, 3.0, 4.0]) - 25.0).abs() < 1e-12);
+        assert!(eval(&q, [-7.0, 0.0, 0.0]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_tetrahedron_collapses_to_a_curve_keeping_every_member() {
+        let pos = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let members = (0..4).map(|i| vec![i]).collect();
+        let faces = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+        let curve = Complex::new(pos, members, &[], &faces).run(1.0, 0.1);
+        let mut all: Vec<u32> = curve.members.iter().flatten().copied().collect();
+        all.sort();
+        assert_eq!(all, vec![0, 1, 2, 3]);
+        assert!(
+            curve.members.len() >= 2 && curve.members.len() < 4,
+            "{} nodes",
+            curve.members.len()
+        );
+        assert!(!curve.edges.is_empty());
+    }
+}

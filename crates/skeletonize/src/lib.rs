@@ -1,0 +1,235 @@
+//! Stage 3 of meshrig: from a contracted mesh to a joint tree.
+//!
+//! 1. merge every edge of the contracted mesh shorter than `short_edge_ratio` × the median
+//!    contracted edge length — its ends are the same control point;
+//! 2. half-edge collapses by shape + sampling cost until no face is left ([`collapse`],
+//!    Au et al. 2008 section 4); every node keeps the welded vertices collapsed into it;
+//! 3. embedding: each node moves to the centroid of its vertices' *original* positions
+//!    (the fallback of Au et al.'s refinement);
+//! 4. each node's region volume is estimated as Σ (vertex area × distance to the node) / 3;
+//!    the largest is the root;
+//! 5. a maximum spanning tree over curve edges weighted by the smaller region cuts loops
+//!    (genus > 0) at their least important edge; joints are numbered in BFS order from the
+//!    root, and a child at its parent's position is merged into it (no zero-length bones).
+//!
+//! Not yet: merging collinear chains, pruning spurs, `--joints N`, Au et al.'s
+//! boundary-ring embedding. The curve skeleton is returned as is.
+
+mod collapse;
+
+use std::collections::VecDeque;
+
+use petgraph::unionfind::UnionFind;
+use rig_geom::{dist, Real, Vec3};
+use rig_ir::{Contracted, Joint, Skeleton, SkeletonReport};
+
+/// Options of the `skeletonize` stage; see `skeletonize --help`.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Edges shorter than this × the median contracted edge length are merged first.
+    pub short_edge_ratio: Real,
+    /// Weight of the shape (quadric) cost, w_a in Au et al.
+    pub w_shape: Real,
+    /// Weight of the sampling cost, w_b in Au et al.
+    pub w_sampling: Real,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options { short_edge_ratio: 0.25, w_shape: 1.0, w_sampling: 0.1 }
+    }
+}
+
+/// Why a skeleton could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("option {name} = {value} is invalid: {why}")]
+    BadOption { name: &'static str, value: Real, why: &'static str },
+}
+
+/// Runs stage 3.
+pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error> {
+    for (name, value) in [
+        ("short-edge-ratio", options.short_edge_ratio),
+        ("w-shape", options.w_shape),
+        ("w-sampling", options.w_sampling),
+    ] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(Error::BadOption { name, value, why: "must be 0 or positive" });
+        }
+    }
+    let g = &contracted.graph;
+    let (orig, cpos, tris) = (&g.welded.positions, &contracted.positions, &g.welded.triangles);
+    let n = orig.len();
+
+    // 1. Short edges.
+    let mut lengths: Vec<Real> =
+        g.edges.iter().map(|e| dist(cpos[e.a as usize], cpos[e.b as usize])).collect();
+    let threshold = if lengths.is_empty() {
+        0.0
+    } else {
+        let mid = lengths.len() / 2;
+        options.short_edge_ratio * *lengths.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
+    };
+    let mut uf = UnionFind::<u32>::new(n);
+    let mut merges = 0;
+    for e in &g.edges {
+        if dist(cpos[e.a as usize], cpos[e.b as usize]) < threshold && uf.union(e.a, e.b) {
+            merges += 1;
+        }
+    }
+    let mut node_of = vec![u32::MAX; n];
+    let mut members: Vec<Vec<u32>> = Vec::new();
+    for v in 0..n {
+        let r = uf.find_mut(v as u32) as usize;
+        if node_of[r] == u32::MAX {
+            node_of[r] = members.len() as u32;
+            members.push(Vec::new());
+        }
+        let id = node_of[r];
+        node_of[v] = id;
+        members[id as usize].push(v as u32);
+    }
+    let pos: Vec<Vec3> =
+        members.iter().map(|m| centroid(m.iter().map(|&v| cpos[v as usize]))).collect();
+    let edges: Vec<[u32; 2]> =
+        g.edges.iter().map(|e| [node_of[e.a as usize], node_of[e.b as usize]]).collect();
+    let faces: Vec<[u32; 3]> = tris.iter().map(|t| t.map(|v| node_of[v as usize])).collect();
+
+    // 2. Collapse to a curve.
+    let curve = collapse::Complex::new(pos, members, &edges, &faces)
+        .run(options.w_shape, options.w_sampling);
+    let m = curve.members.len();
+
+    // 3. Embedding on the original surface; 4. region volumes.
+    let area = vertex_areas(orig, tris);
+    let centre: Vec<Vec3> =
+        curve.members.iter().map(|ms| centroid(ms.iter().map(|&v| orig[v as usize]))).collect();
+    let volume: Vec<Real> = curve
+        .members
+        .iter()
+        .zip(&centre)
+        .map(|(ms, &c)| {
+            ms.iter().map(|&v| area[v as usize] * dist(orig[v as usize], c)).sum::<Real>() / 3.0
+        })
+        .collect();
+    let root = (0..m).max_by(|&a, &b| volume[a].total_cmp(&volume[b]).then(b.cmp(&a))).unwrap_or(0);
+
+    // 5. Tree: maximum spanning tree by importance, BFS order from the root.
+    let mut weighted: Vec<(usize, u32, u32)> = curve
+        .edges
+        .iter()
+        .map(|&[a, b]| {
+            (
+                curve.members[a as usize].len().min(curve.members[b as usize].len()),
+                a.min(b),
+                a.max(b),
+            )
+        })
+        .collect();
+    weighted.sort_by(|x, y| y.0.cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let mut tuf = UnionFind::<u32>::new(m);
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); m];
+    let scale = 1.0 / g.normalization.scale;
+    let mut loops_cut = Vec::new();
+    for &(_, a, b) in &weighted {
+        if tuf.union(a, b) {
+            adj[a as usize].push(b);
+            adj[b as usize].push(a);
+        } else {
+            loops_cut.push([
+                g.normalization.to_user(centre[a as usize]),
+                g.normalization.to_user(centre[b as usize]),
+            ]);
+        }
+    }
+    for l in &mut adj {
+        l.sort_unstable();
+    }
+    let mut order = Vec::with_capacity(m);
+    let mut parent_node = vec![u32::MAX; m];
+    let mut seen = vec![false; m];
+    let mut queue = VecDeque::from([root as u32]);
+    seen[root] = true;
+    while let Some(a) = queue.pop_front() {
+        order.push(a);
+        for &b in &adj[a as usize] {
+            if !seen[b as usize] {
+                seen[b as usize] = true;
+                parent_node[b as usize] = a;
+                queue.push_back(b);
+            }
+        }
+    }
+    // Joints in BFS order; a node at its parent's position joins the parent.
+    let eps = 1e-9;
+    let mut joint_of_node = vec![u32::MAX; m];
+    let mut joints: Vec<Joint> = Vec::new();
+    let mut vols: Vec<Real> = Vec::new();
+    for &a in &order {
+        let au = a as usize;
+        let p = parent_node[au];
+        if p != u32::MAX {
+            let pj = joint_of_node[p as usize];
+            if dist(centre[au], centre[p as usize]) < eps {
+                joint_of_node[au] = pj;
+                joints[pj as usize].vertices.extend(&curve.members[au]);
+                vols[pj as usize] += volume[au];
+                continue;
+            }
+        }
+        joint_of_node[au] = joints.len() as u32;
+        joints.push(Joint {
+            name: String::new(),
+            position: g.normalization.to_user(centre[au]),
+            parent: (p != u32::MAX).then(|| joint_of_node[p as usize]),
+            vertices: curve.members[au].clone(),
+            volume: 0.0,
+        });
+        vols.push(volume[au]);
+    }
+    let mut joint_of_vertex = vec![0u32; n];
+    for (j, joint) in joints.iter_mut().enumerate() {
+        joint.name = if j == 0 { "root".to_string() } else { format!("joint_{j}") };
+        joint.vertices.sort_unstable();
+        joint.volume = vols[j] * scale * scale * scale;
+        for &v in &joint.vertices {
+            joint_of_vertex[v as usize] = j as u32;
+        }
+    }
+    let report = SkeletonReport {
+        short_edge_threshold: threshold,
+        short_edge_merges: merges,
+        half_edge_collapses: curve.collapses,
+        curve_nodes: m as u64,
+        loops_cut,
+    };
+    Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+fn centroid(points: impl Iterator<Item = Vec3>) -> Vec3 {
+    let (mut s, mut k) = ([0.0; 3], 0.0);
+    for p in points {
+        for c in 0..3 {
+            s[c] += p[c];
+        }
+        k += 1.0;
+    }
+    if k == 0.0 {
+        return s;
+    }
+    [s[0] / k, s[1] / k, s[2] / k]
+}
+
+/// A third of the area of each vertex's incident triangles.
+fn vertex_areas(v: &[Vec3], tris: &[[u32; 3]]) -> Vec<Real> {
+    let mut a = vec![0.0; v.len()];
+    for t in tris {
+        let ar =
+            rig_geom::triangle_area(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]) / 3.0;
+        for &i in t {
+            a[i as usize] += ar;
+        }
+    }
+    a
+}

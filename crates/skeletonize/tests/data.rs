@@ -1,0 +1,132 @@
+//! `skeletonize` on every dev mesh of `../shared/data` and on the fixtures, after the real
+//! `mesh-graph` and `contract`.
+
+use std::path::{Path, PathBuf};
+
+use rig_geom::InsideTester;
+use rig_ir::Skeleton;
+
+fn skeleton_of(path: &Path) -> Skeleton {
+    let source = mesh_io::load_path(path, None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    skeletonize::run(contracted, &Default::default()).unwrap()
+}
+
+fn dev_meshes(data: &Path) -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    for dir in [
+        "meshes",
+        "rigged/elephant",
+        "rigged/riggedsimple",
+        "rigged/simpleskin",
+        "rigged/test_animation",
+        "rigged/webxr_hand_left",
+    ] {
+        for e in std::fs::read_dir(data.join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            if (name.ends_with(".obj") || name.ends_with(".off") || name.ends_with(".ply"))
+                && !name.contains("1600k")
+            {
+                v.push(p);
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// Bones of length zero (a child at its parent's position).
+fn zero_length_bones(s: &Skeleton) -> usize {
+    s.joints
+        .iter()
+        .filter(|j| {
+            j.parent
+                .is_some_and(|p| rig_geom::dist(j.position, s.joints[p as usize].position) == 0.0)
+        })
+        .count()
+}
+
+/// Every dev mesh gives one valid tree (the frame's validation: one root, parents before
+/// children, every welded vertex in exactly one joint) without zero-length bones. Leaves and
+/// the fraction of joints inside closed meshes are printed as measurements.
+#[test]
+fn every_dev_mesh_gives_a_valid_tree() {
+    let Some(data) = test_data::shared_data() else { return };
+    let mut rows = Vec::new();
+    for path in dev_meshes(&data) {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let s = skeleton_of(&path);
+        rig_ir::encode_frame(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(zero_length_bones(&s), 0, "{name}");
+        assert!(s.joints.len() >= 2, "{name}: {} joints", s.joints.len());
+        let g = &s.contracted.graph;
+        let mut children = vec![0usize; s.joints.len()];
+        for j in &s.joints {
+            if let Some(p) = j.parent {
+                children[p as usize] += 1;
+            }
+        }
+        let leaves = children.iter().filter(|&&c| c == 0).count();
+        let inside = if s.contracted.params.by_volume {
+            let t = InsideTester::new(&g.welded.positions, &g.welded.triangles);
+            let k = s
+                .joints
+                .iter()
+                .filter(|j| t.contains(g.normalization.to_normalized(j.position)))
+                .count();
+            k as f64 / s.joints.len() as f64
+        } else {
+            f64::NAN
+        };
+        rows.push(format!(
+            "{name:<28} {:>3} joints, {:>2} leaves, {} loops cut, joints inside {inside:.3}",
+            s.joints.len(),
+            leaves,
+            s.report.loops_cut.len()
+        ));
+    }
+    eprintln!("{}", rows.join("\n"));
+    assert!(rows.len() >= 16);
+}
+
+#[test]
+fn genus_one_loop_is_cut_and_reported() {
+    let s = skeleton_of(&test_data::fixture("bob_small.ply"));
+    assert!(!s.report.loops_cut.is_empty(), "bob's handle should close a loop");
+    rig_ir::encode_frame(&s).unwrap();
+}
+
+#[test]
+fn skeletons_are_deterministic() {
+    let path = test_data::fixture("hand_lowres.obj");
+    let a = rig_ir::encode_frame(&skeleton_of(&path)).unwrap();
+    let b = rig_ir::encode_frame(&skeleton_of(&path)).unwrap();
+    assert!(a == b);
+}
+
+#[test]
+fn wrong_frame_kind_is_refused() {
+    let source = mesh_io::load_path(&test_data::fixture("bob_small.ply"), None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let bytes = rig_ir::encode_frame(&graph).unwrap();
+    let d = std::env::temp_dir().join(format!("skeletonize-kind-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let (input, out) = (d.join("g.bin"), d.join("s.bin"));
+    std::fs::write(&input, bytes).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skeletonize"))
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        err.contains("expected a contracted frame, got a mesh-graph frame from `mesh-graph`"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

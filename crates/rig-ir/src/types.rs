@@ -249,6 +249,8 @@ pub struct SkeletonReport {
     pub half_edge_collapses: u64,
     /// Nodes of the curve skeleton (when no face was left).
     pub curve_nodes: u64,
+    /// Curve-skeleton nodes merged away (straight chain links, short spurs).
+    pub merged_nodes: u64,
     /// Curve-skeleton edges removed to make a tree (joint indices after renumbering are
     /// not stable for removed edges, so these are the two joints' positions, user units).
     pub loops_cut: Vec<[[Real; 3]; 2]>,

@@ -12,8 +12,12 @@
 //!    (genus > 0) at their least important edge; joints are numbered in BFS order from the
 //!    root, and a child at its parent's position is merged into it (no zero-length bones).
 //!
-//! Not yet: merging collinear chains, pruning spurs, `--joints N`, Au et al.'s
-//! boundary-ring embedding. The curve skeleton is returned as is.
+//! 6. unless `keep_curve_skeleton`: a joint with one child whose two bones bend less than
+//!    `chain_angle` is merged away (its vertices go to the nearer of its neighbours), and a
+//!    leaf closer to its parent than `spur_ratio` × the parent's region radius is merged
+//!    into the parent.
+//!
+//! Not yet: `--joints N`, Au et al.'s boundary-ring embedding.
 
 mod collapse;
 
@@ -32,11 +36,24 @@ pub struct Options {
     pub w_shape: Real,
     /// Weight of the sampling cost, w_b in Au et al.
     pub w_sampling: Real,
+    /// Keep every node of the curve skeleton (no chain merging, no spur pruning).
+    pub keep_curve_skeleton: bool,
+    /// Merge a joint with one child when its bones bend less than this (degrees).
+    pub chain_angle: Real,
+    /// Prune a leaf closer to its parent than this × the parent's region radius.
+    pub spur_ratio: Real,
 }
 
 impl Default for Options {
     fn default() -> Options {
-        Options { short_edge_ratio: 0.25, w_shape: 1.0, w_sampling: 0.1 }
+        Options {
+            short_edge_ratio: 0.25,
+            w_shape: 1.0,
+            w_sampling: 0.1,
+            keep_curve_skeleton: false,
+            chain_angle: 20.0,
+            spur_ratio: 0.5,
+        }
     }
 }
 
@@ -161,6 +178,16 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             }
         }
     }
+    // 6. Simplify: the tree as parent links over nodes; merged nodes hand their members on.
+    let mut members = curve.members;
+    let mut removed = vec![false; m];
+    let mut merged_nodes = 0u64;
+    if !options.keep_curve_skeleton {
+        merged_nodes =
+            simplify(&mut members, &mut parent_node, &mut removed, &centre, orig, &order, options);
+    }
+    let order: Vec<u32> = order.into_iter().filter(|&a| !removed[a as usize]).collect();
+
     // Joints in BFS order; a node at its parent's position joins the parent.
     let eps = 1e-9;
     let mut joint_of_node = vec![u32::MAX; m];
@@ -173,7 +200,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             let pj = joint_of_node[p as usize];
             if dist(centre[au], centre[p as usize]) < eps {
                 joint_of_node[au] = pj;
-                joints[pj as usize].vertices.extend(&curve.members[au]);
+                joints[pj as usize].vertices.extend(&members[au]);
                 vols[pj as usize] += volume[au];
                 continue;
             }
@@ -183,7 +210,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             name: String::new(),
             position: g.normalization.to_user(centre[au]),
             parent: (p != u32::MAX).then(|| joint_of_node[p as usize]),
-            vertices: curve.members[au].clone(),
+            vertices: members[au].clone(),
             volume: 0.0,
         });
         vols.push(volume[au]);
@@ -202,9 +229,89 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         short_edge_merges: merges,
         half_edge_collapses: curve.collapses,
         curve_nodes: m as u64,
+        merged_nodes,
         loops_cut,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+/// Chain merging and spur pruning on the node tree (see the module docs). Returns how many
+/// nodes were merged away.
+fn simplify(
+    members: &mut [Vec<u32>],
+    parent: &mut [u32],
+    removed: &mut [bool],
+    centre: &[Vec3],
+    orig: &[Vec3],
+    order: &[u32],
+    options: &Options,
+) -> u64 {
+    let m = members.len();
+    let cos_max = options.chain_angle.to_radians().cos();
+    let mut merged = 0;
+    loop {
+        let mut children: Vec<Vec<u32>> = vec![Vec::new(); m];
+        for &a in order {
+            let p = parent[a as usize];
+            if !removed[a as usize] && p != u32::MAX {
+                children[p as usize].push(a);
+            }
+        }
+        let mut changed = false;
+        for &a in order {
+            let au = a as usize;
+            let p = parent[au];
+            if removed[au] || p == u32::MAX {
+                continue;
+            }
+            let pu = p as usize;
+            match *children[au].as_slice() {
+                // A straight link in a chain: hand the vertices to the nearer neighbour.
+                [c] => {
+                    let cu = c as usize;
+                    let (u, w) = (
+                        rig_geom::sub(centre[au], centre[pu]),
+                        rig_geom::sub(centre[cu], centre[au]),
+                    );
+                    let (lu, lw) = (rig_geom::norm(u), rig_geom::norm(w));
+                    if lu > 0.0 && lw > 0.0 && rig_geom::dot(u, w) >= cos_max * lu * lw {
+                        let moved = std::mem::take(&mut members[au]);
+                        for v in moved {
+                            let q = orig[v as usize];
+                            let to =
+                                if dist(q, centre[pu]) <= dist(q, centre[cu]) { pu } else { cu };
+                            members[to].push(v);
+                        }
+                        parent[cu] = p;
+                        removed[au] = true;
+                        merged += 1;
+                        changed = true;
+                        break;
+                    }
+                }
+                // A short spur: merge the leaf into its parent.
+                [] => {
+                    let radius = members[pu]
+                        .iter()
+                        .map(|&v| dist(orig[v as usize], centre[pu]))
+                        .sum::<Real>()
+                        / members[pu].len().max(1) as Real;
+                    if dist(centre[au], centre[pu]) < options.spur_ratio * radius {
+                        let moved = std::mem::take(&mut members[au]);
+                        members[pu].extend(moved);
+                        removed[au] = true;
+                        merged += 1;
+                        changed = true;
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        if !changed {
+            return merged;
+        }
+    }
 }
 
 fn centroid(points: impl Iterator<Item = Vec3>) -> Vec3 {

@@ -26,6 +26,15 @@ struct Cli {
     /// Weight of the sampling cost (Au et al.'s w_b).
     #[arg(long, value_name = "W", default_value_t = skeletonize::Options::default().w_sampling)]
     w_sampling: f64,
+    /// Keep every node of the curve skeleton (no chain merging or spur pruning).
+    #[arg(long)]
+    keep_curve_skeleton: bool,
+    /// Merge a joint with one child when its two bones bend less than this (degrees).
+    #[arg(long, value_name = "DEG", default_value_t = skeletonize::Options::default().chain_angle)]
+    chain_angle: f64,
+    /// Prune a leaf closer to its parent than this × the parent's region radius.
+    #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().spur_ratio)]
+    spur_ratio: f64,
 }
 
 fn main() -> ExitCode {
@@ -42,14 +51,18 @@ fn run(cli: Cli) -> Result<(), CliError> {
         short_edge_ratio: cli.short_edge_ratio,
         w_shape: cli.w_shape,
         w_sampling: cli.w_sampling,
+        keep_curve_skeleton: cli.keep_curve_skeleton,
+        chain_angle: cli.chain_angle,
+        spur_ratio: cli.spur_ratio,
     };
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;
     log.info(format_args!(
-        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes, {} loop edges cut",
+        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away), {} loop edges cut",
         r.short_edge_merges,
         r.half_edge_collapses,
         r.curve_nodes,
+        r.merged_nodes,
         r.loops_cut.len()
     ));
     let size = stage_cli::write_frame(cli.io.output.as_deref(), &s)?;

@@ -238,6 +238,13 @@ impl System {
         }
     }
 
+    /// Σ_j ω_ij per row (the magnitude of L at each vertex).
+    pub(crate) fn row_sums(&self) -> Vec<Real> {
+        (0..self.n)
+            .map(|i| self.w[self.start[i] as usize..self.start[i + 1] as usize].iter().sum())
+            .collect()
+    }
+
     /// `|L v|` per vertex (with the current weights).
     pub(crate) fn apply_norms(&self, v: &[Vec3]) -> Vec<Real> {
         (0..self.n)

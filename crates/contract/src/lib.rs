@@ -9,12 +9,16 @@
 //!
 //! with L the robust cotangent Laplacian of the current positions ([`laplacian`]),
 //! W_L a scalar and W_H a per-vertex diagonal. With `medial_weight = μ > 0` a third term
-//! `W_M² |V' − M|²`, `W_M = μ·W_L`, attracts every vertex to its medial point M on the
-//! original surface ([`medial`], shrinking balls), as mean-curvature skeletons do
+//! `W_M² |V' − M|²`, `W_M,i = μ·W_L·max(1, r_i/r̃⁰)` (r_i the row sum Σ_j ω_ij of the
+//! current L, r̃⁰ the median row sum of the first iteration), attracts every vertex to its
+//! medial point M on the original surface ([`medial`], shrinking balls), as
+//! mean-curvature skeletons do
 //! (Tagliasacchi, Alhashim, Olson, Zhang, SGP 2012, doi:10.1111/j.1467-8659.2012.03167.x):
 //! the system becomes `(W_L² LᵀL + W_H² + W_M²) V' = W_H² V + W_M² M`. Without it the
 //! contraction bridges concavities and, once W_L dominates, straightens the skeleton into
-//! chords that swallow limbs (measured on the dev set; see the README). After each step `W_L ← s_L·W_L` (capped)
+//! chords that swallow limbs; without the row scaling, coarse tubes and loops (bob) still
+//! shorten, because their collapsed triangles make L strong (measured on the dev set; see
+//! the README). After each step `W_L ← s_L·W_L` (capped)
 //! and `W_H,i ← W_H⁰·√(A⁰_i / Aᵗ_i)` (capped), A_i the one-ring area. One sparse
 //! Cholesky per iteration: the fill-reducing ordering and symbolic factorisation are
 //! computed once, only the numeric factorisation repeats (faer, supernodal).
@@ -216,6 +220,7 @@ fn contract_graph(
     } else {
         Vec::new()
     };
+    let mut median_row0: Real = 1.0;
     let mut sys = laplacian::System::new(graph);
     let symbolic = SymbolicLlt::try_new(sys.matrix().symbolic(), Side::Lower)
         .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
@@ -229,11 +234,21 @@ fn contract_graph(
 
     for it in 0..params.max_iterations {
         let uniform_rows = sys.fill_laplacian(&v, tris, area_eps);
-        let w_m = params.medial_weight * w_l;
+        // W_M,i = μ·W_L·max(1, r_i / r̃⁰): where L grows strong (collapsed, needle-like
+        // triangles clamp their cotangents high) the medial pull grows with it.
+        let rows = sys.row_sums();
+        if it == 0 {
+            let mut r = rows.clone();
+            let mid = r.len() / 2;
+            let med = *r.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+            median_row0 = if med > 0.0 { med } else { 1.0 };
+        }
+        let wm: Vec<Real> =
+            rows.iter().map(|&r| params.medial_weight * w_l * (r / median_row0).max(1.0)).collect();
         let diag: Vec<Real> = if medial.is_empty() {
             w_h.clone()
         } else {
-            w_h.iter().map(|h| (h * h + w_m * w_m).sqrt()).collect()
+            w_h.iter().zip(&wm).map(|(h, m)| (h * h + m * m).sqrt()).collect()
         };
         sys.fill_normal_matrix(w_l, &diag);
         let t_fact = Instant::now();
@@ -241,7 +256,7 @@ fn contract_graph(
             .map_err(|e| format!("numeric factorisation: {e}"))
             .and_then(|llt| {
                 let mut rhs = Mat::from_fn(n, 3, |i, c| {
-                    let m = if medial.is_empty() { 0.0 } else { w_m * w_m * medial[i][c] };
+                    let m = if medial.is_empty() { 0.0 } else { wm[i] * wm[i] * medial[i][c] };
                     w_h[i] * w_h[i] * v[i][c] + m
                 });
                 llt.solve_in_place(rhs.as_mut());

@@ -47,11 +47,12 @@ fn dev_meshes(data: &Path) -> Vec<PathBuf> {
 }
 
 /// Every dev mesh contracts without NaN, without a reverted step, within the iteration
-/// limit. Closed genus-0 meshes end with ≥ 95 % of their contracted vertices inside the
-/// original surface, and meshes of 2000+ vertices keep ≥ 60 % of their extent (no limb is
-/// swallowed). Genus > 0 (bob) is measured and printed: its loop still shrinks.
+/// limit. Closed meshes (genus 0 and bob's genus 1) end with ≥ 95 % of their contracted
+/// vertices inside the original surface, and meshes of 2000+ vertices keep ≥ 60 % of their
+/// extent (no limb is swallowed).
 #[test]
 fn every_dev_mesh_contracts_finitely_inside_and_keeps_its_extent() {
+    // (Coarse meshes below 2000 vertices can still collapse along their axis: riggedsimple.)
     let Some(data) = shared_data() else { return };
     let mut rows = Vec::new();
     let mut failures = Vec::new();
@@ -68,8 +69,6 @@ fn every_dev_mesh_contracts_finitely_inside_and_keeps_its_extent() {
         let last = c.iterations.last().unwrap();
         let r = &c.graph.report.repaired;
         let closed = c.params.by_volume && r.nonmanifold_edges == 0;
-        let euler = r.vertices as i64 - r.edges as i64 + r.triangles as i64;
-        let genus0 = euler == 2 * r.components as i64;
         let inside = if closed { inside_fraction(&c) } else { f64::NAN };
         let extent = rig_geom::Aabb::of_points(&c.positions).diagonal();
         rows.push(format!(
@@ -85,7 +84,7 @@ fn every_dev_mesh_contracts_finitely_inside_and_keeps_its_extent() {
         if !(last.area_ratio < 1.0) {
             failures.push(format!("{name}: area ratio {:.3} after contraction", last.area_ratio));
         }
-        if closed && genus0 && inside < 0.95 {
+        if closed && inside < 0.95 {
             failures.push(format!("{name}: only {inside:.3} of contracted vertices inside"));
         }
         if c.positions.len() >= 2000 && extent < 0.6 {

@@ -34,7 +34,8 @@ struct Cli {
     /// Render the frame to a PNG: mesh-graph: the shaded welded mesh with joining edges
     /// (orange), removed spurious edges (magenta) and boundary edges (red); contracted: the
     /// original mesh translucent with the contracted mesh inside; skeleton: the mesh
-    /// translucent, bones (blue), joints (red), the root (green).
+    /// translucent, each joint's region in its own colour, bones (blue), joints (red), the
+    /// root (green).
     #[arg(long, value_name = "PATH", conflicts_with_all = ["json", "obj"])]
     png: Option<PathBuf>,
     /// Camera for --png [front, side, top, iso; default: a 2×2 sheet of all four].
@@ -377,6 +378,7 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
     let contracted_pos;
     let joint_pos: Vec<[f64; 3]>;
     let bones: Vec<[u32; 2]>;
+    let region_colors: Vec<[f32; 3]>;
     let layers: Vec<Layer<'_>> = match frame {
         Frame::Skeleton(k) => {
             joint_pos =
@@ -387,12 +389,14 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
                 .enumerate()
                 .filter_map(|(i, j)| j.parent.map(|p| [p, i as u32]))
                 .collect();
+            region_colors =
+                k.joint_of_vertex.iter().map(|&j| rig_render::palette(j as usize)).collect();
             vec![
-                Layer::Mesh {
+                Layer::ColoredMesh {
                     positions: &w.positions,
                     triangles: &w.triangles,
-                    color: [0.5, 0.53, 0.58],
-                    alpha: 0.3,
+                    colors: &region_colors,
+                    alpha: 0.45,
                 },
                 Layer::Lines {
                     positions: &joint_pos,

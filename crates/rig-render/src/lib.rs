@@ -89,6 +89,8 @@ fn basis(view: View, up: Up) -> Basis {
 pub enum Layer<'a> {
     /// Shaded triangles; `alpha < 1` blends a silhouette over what is below (no depth).
     Mesh { positions: &'a [Vec3], triangles: &'a [[u32; 3]], color: Rgb, alpha: f32 },
+    /// Like `Mesh`, each triangle in the colour of its first corner (`colors` per vertex).
+    ColoredMesh { positions: &'a [Vec3], triangles: &'a [[u32; 3]], colors: &'a [Rgb], alpha: f32 },
     /// Anti-aliased segments of `width` pixels, drawn on top.
     Lines { positions: &'a [Vec3], segments: &'a [[u32; 2]], color: Rgb, width: f32 },
     /// Filled discs of `radius` pixels, drawn on top.
@@ -201,8 +203,17 @@ pub fn render(layers: &[Layer<'_>], bbox: &Aabb, view: View, up: Up, w: u32, h: 
     for layer in layers {
         match *layer {
             Layer::Mesh { positions, triangles, color, alpha } => {
-                draw_mesh(&mut img, &pr, light, positions, triangles, color, alpha)
+                draw_mesh(&mut img, &pr, light, positions, triangles, &|_| color, alpha)
             }
+            Layer::ColoredMesh { positions, triangles, colors, alpha } => draw_mesh(
+                &mut img,
+                &pr,
+                light,
+                positions,
+                triangles,
+                &|f| colors[triangles[f][0] as usize],
+                alpha,
+            ),
             Layer::Lines { positions, segments, color, width } => {
                 let pts: Vec<[Real; 3]> = positions.iter().map(|&p| pr.project(p)).collect();
                 for s in segments {
@@ -231,14 +242,15 @@ fn draw_mesh(
     light: Vec3,
     positions: &[Vec3],
     triangles: &[[u32; 3]],
-    color: Rgb,
+    face_color: &dyn Fn(usize) -> Rgb,
     alpha: f32,
 ) {
     let (w, h) = (img.width as usize, img.height as usize);
     let pts: Vec<[Real; 3]> = positions.iter().map(|&p| pr.project(p)).collect();
     let mut depth = vec![Real::NEG_INFINITY; w * h];
     let mut shade = vec![f32::NAN; w * h];
-    for t in triangles {
+    let mut face = vec![0u32; w * h];
+    for (fi, t) in triangles.iter().enumerate() {
         let [a, b, c] = t.map(|i| pts[i as usize]);
         let n = rig_geom::triangle_normal(
             positions[t[0] as usize],
@@ -274,12 +286,14 @@ fn draw_mesh(
                 if z > depth[k] {
                     depth[k] = z;
                     shade[k] = s;
+                    face[k] = fi as u32;
                 }
             }
         }
     }
     for (k, &s) in shade.iter().enumerate() {
         if !s.is_nan() {
+            let color = face_color(face[k] as usize);
             let c = [color[0] * s, color[1] * s, color[2] * s];
             img.blend((k % w) as i64, (k / w) as i64, c, alpha);
         }
@@ -309,6 +323,24 @@ fn draw_segment(img: &mut Image, a: [Real; 2], b: [Real; 2], width: Real, color:
 
 fn draw_disc(img: &mut Image, c: [Real; 2], r: Real, color: Rgb) {
     draw_segment(img, c, c, 2.0 * r, color);
+}
+
+/// A deterministic, well-spread colour for index `k` (golden-angle hues).
+pub fn palette(k: usize) -> Rgb {
+    let h = (k as f64 * 0.618_033_988_749_895).fract() * 6.0;
+    let (s, v) = (0.55, 0.95);
+    let c = v * s;
+    let x = c * (1.0 - ((h % 2.0) - 1.0).abs());
+    let (r, g, b) = match h as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = v - c;
+    [(r + m) as f32, (g + m) as f32, (b + m) as f32]
 }
 
 /// A 2×2 contact sheet of the four views, each `size/2` square.

@@ -42,6 +42,9 @@ pub struct Options {
     pub chain_angle: Real,
     /// Prune a leaf closer to its parent than this × the parent's region radius.
     pub spur_ratio: Real,
+    /// Exactly this many joints: from the full curve skeleton, the shortest bone is merged
+    /// (child into parent) until the count is reached (replaces chain/spur simplification).
+    pub joints: Option<usize>,
 }
 
 impl Default for Options {
@@ -53,6 +56,7 @@ impl Default for Options {
             keep_curve_skeleton: false,
             chain_angle: 20.0,
             spur_ratio: 0.5,
+            joints: None,
         }
     }
 }
@@ -62,6 +66,8 @@ impl Default for Options {
 pub enum Error {
     #[error("option {name} = {value} is invalid: {why}")]
     BadOption { name: &'static str, value: Real, why: &'static str },
+    #[error("--joints {asked}: the curve skeleton of this mesh has {available} nodes, so 1 to {available} joints are possible")]
+    JointCount { asked: usize, available: usize },
 }
 
 /// Runs stage 3.
@@ -182,7 +188,13 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     let mut members = curve.members;
     let mut removed = vec![false; m];
     let mut merged_nodes = 0u64;
-    if !options.keep_curve_skeleton {
+    if let Some(target) = options.joints {
+        if target == 0 || target > m {
+            return Err(Error::JointCount { asked: target, available: m });
+        }
+        merged_nodes =
+            merge_to_count(&mut members, &mut parent_node, &mut removed, &centre, target);
+    } else if !options.keep_curve_skeleton {
         merged_nodes =
             simplify(&mut members, &mut parent_node, &mut removed, &centre, orig, &order, options);
     }
@@ -198,7 +210,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         let p = parent_node[au];
         if p != u32::MAX {
             let pj = joint_of_node[p as usize];
-            if dist(centre[au], centre[p as usize]) < eps {
+            if options.joints.is_none() && dist(centre[au], centre[p as usize]) < eps {
                 joint_of_node[au] = pj;
                 joints[pj as usize].vertices.extend(&members[au]);
                 vols[pj as usize] += volume[au];
@@ -233,6 +245,47 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         loops_cut,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+/// Merges the node with the shortest bone into its parent until `target` nodes remain.
+/// Returns how many nodes were merged away.
+fn merge_to_count(
+    members: &mut [Vec<u32>],
+    parent: &mut [u32],
+    removed: &mut [bool],
+    centre: &[Vec3],
+    target: usize,
+) -> u64 {
+    let m = members.len();
+    let mut alive = m;
+    let mut merged = 0;
+    while alive > target {
+        // Shortest bone; ties to the lower index. The root has no bone.
+        let mut best: Option<(Real, usize)> = None;
+        for a in 0..m {
+            let p = parent[a];
+            if removed[a] || p == u32::MAX {
+                continue;
+            }
+            let d = dist(centre[a], centre[p as usize]);
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, a));
+            }
+        }
+        let Some((_, a)) = best else { break };
+        let p = parent[a];
+        let moved = std::mem::take(&mut members[a]);
+        members[p as usize].extend(moved);
+        for c in 0..m {
+            if parent[c] == a as u32 {
+                parent[c] = p;
+            }
+        }
+        removed[a] = true;
+        alive -= 1;
+        merged += 1;
+    }
+    merged
 }
 
 /// Chain merging and spur pruning on the node tree (see the module docs). Returns how many

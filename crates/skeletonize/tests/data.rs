@@ -130,3 +130,30 @@ fn wrong_frame_kind_is_refused() {
     assert!(!out.exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `--joints N` gives exactly N joints, a valid tree, for every N from 1 to the size of the
+/// curve skeleton; 0 and more are refused with the possible range.
+#[test]
+fn joints_n_gives_exactly_n_joints() {
+    let source = mesh_io::load_path(&test_data::fixture("hand_lowres.obj"), None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    let full = skeletonize::run(
+        contracted.clone(),
+        &skeletonize::Options { keep_curve_skeleton: true, ..Default::default() },
+    )
+    .unwrap();
+    let nodes = full.report.curve_nodes as usize;
+    assert!(nodes >= 5, "{nodes} curve nodes");
+    for n in 1..=nodes {
+        let o = skeletonize::Options { joints: Some(n), ..Default::default() };
+        let s = skeletonize::run(contracted.clone(), &o).unwrap();
+        assert_eq!(s.joints.len(), n, "--joints {n}");
+        rig_ir::encode_frame(&s).unwrap_or_else(|e| panic!("--joints {n}: {e}"));
+    }
+    for bad in [0, nodes + 1] {
+        let o = skeletonize::Options { joints: Some(bad), ..Default::default() };
+        let e = skeletonize::run(contracted.clone(), &o).unwrap_err().to_string();
+        assert!(e.contains(&format!("1 to {nodes} joints are possible")), "{e}");
+    }
+}

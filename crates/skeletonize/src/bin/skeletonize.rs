@@ -27,8 +27,11 @@ struct Cli {
     #[arg(long, value_name = "W", default_value_t = skeletonize::Options::default().w_sampling)]
     w_sampling: f64,
     /// Keep every node of the curve skeleton (no chain merging or spur pruning).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "joints")]
     keep_curve_skeleton: bool,
+    /// Exactly N joints (1 up to the curve skeleton's size): shortest bones are merged away.
+    #[arg(long, value_name = "N")]
+    joints: Option<usize>,
     /// Merge a joint with one child when its two bones bend less than this (degrees).
     #[arg(long, value_name = "DEG", default_value_t = skeletonize::Options::default().chain_angle)]
     chain_angle: f64,
@@ -54,6 +57,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         keep_curve_skeleton: cli.keep_curve_skeleton,
         chain_angle: cli.chain_angle,
         spur_ratio: cli.spur_ratio,
+        joints: cli.joints,
     };
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;

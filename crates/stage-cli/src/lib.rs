@@ -135,12 +135,25 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
 }
 
 /// Like [`write_atomic`], with a writer callback (for streamed output).
+///
+/// A target that exists and is not a regular file (`/dev/null`, a FIFO, a terminal) is
+/// written in place: renaming over it would replace the device with a file.
 pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), CliError> {
     let shown = path.display().to_string();
     let err = |e: std::io::Error| CliError(format!("{shown}: {e}"));
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_dir() {
+            return Err(CliError(format!("{shown}: is a directory")));
+        }
+        if !meta.is_file() {
+            let file = std::fs::OpenOptions::new().write(true).open(path).map_err(err)?;
+            let mut w = std::io::BufWriter::new(file);
+            return fill(&mut w).and_then(|()| w.flush()).map_err(err);
+        }
+    }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -220,6 +233,21 @@ pub fn write_frame<T: rig_ir::Payload>(path: Option<&Path>, value: &T) -> Result
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Writing to /dev/null must leave it the device it is (a rename over it, as root,
+    /// would turn it into a regular file and break every program on the machine).
+    #[cfg(unix)]
+    #[test]
+    fn writing_to_a_device_keeps_the_device() {
+        use std::os::unix::fs::FileTypeExt;
+        let dev = Path::new("/dev/null");
+        if !std::fs::metadata(dev).map(|m| m.file_type().is_char_device()).unwrap_or(false) {
+            panic!("/dev/null is not a character device on this machine (restore it: mknod -m 666 /dev/null c 1 3)");
+        }
+        write_atomic(dev, b"discarded").unwrap();
+        assert!(std::fs::metadata(dev).unwrap().file_type().is_char_device());
+        assert_eq!(std::fs::read(dev).unwrap(), b"");
+    }
 
     #[test]
     fn atomic_write_leaves_no_file_on_error() {

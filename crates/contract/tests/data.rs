@@ -1,6 +1,6 @@
 //! `contract` on every dev mesh of `../shared/data` and on the fixtures.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use rig_geom::InsideTester;
 use rig_ir::{Contracted, StopReason};
@@ -21,31 +21,6 @@ fn inside_fraction(c: &Contracted) -> f64 {
     inside as f64 / c.positions.len() as f64
 }
 
-fn dev_meshes(data: &Path) -> Vec<PathBuf> {
-    let mut v = Vec::new();
-    for dir in [
-        "meshes",
-        "rigged/elephant",
-        "rigged/riggedsimple",
-        "rigged/simpleskin",
-        "rigged/test_animation",
-        "rigged/webxr_hand_left",
-    ] {
-        for e in std::fs::read_dir(data.join(dir)).unwrap() {
-            let p = e.unwrap().path();
-            let name = p.file_name().unwrap().to_string_lossy().to_string();
-            // koala_1600k is for the benchmark, not for tests.
-            if (name.ends_with(".obj") || name.ends_with(".off") || name.ends_with(".ply"))
-                && !name.contains("1600k")
-            {
-                v.push(p);
-            }
-        }
-    }
-    v.sort();
-    v
-}
-
 /// Every dev mesh contracts without NaN, without a reverted step, within the iteration
 /// limit. Closed meshes (genus 0 and bob's genus 1) end with ≥ 95 % of their contracted
 /// vertices inside the original surface, and meshes of 2000+ vertices keep ≥ 60 % of their
@@ -53,10 +28,12 @@ fn dev_meshes(data: &Path) -> Vec<PathBuf> {
 #[test]
 fn every_dev_mesh_contracts_finitely_inside_and_keeps_its_extent() {
     // (Coarse meshes below 2000 vertices can still collapse along their axis: riggedsimple.)
-    let Some(data) = shared_data() else { return };
+    if shared_data().is_none() {
+        return;
+    }
     let mut rows = Vec::new();
     let mut failures = Vec::new();
-    for path in dev_meshes(&data) {
+    for path in test_data::dev_meshes() {
         let c = contract_file(&path, &Default::default());
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         assert!(c.positions.iter().flatten().all(|x| x.is_finite()), "{name}: non-finite");

@@ -1,7 +1,7 @@
 //! `skeletonize` on every dev mesh of `../shared/data` and on the fixtures, after the real
 //! `mesh-graph` and `contract`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use rig_geom::InsideTester;
 use rig_ir::Skeleton;
@@ -11,30 +11,6 @@ fn skeleton_of(path: &Path) -> Skeleton {
     let graph = mesh_graph::run(source, &Default::default()).unwrap();
     let contracted = contract::run(graph, &Default::default()).unwrap();
     skeletonize::run(contracted, &Default::default()).unwrap()
-}
-
-fn dev_meshes(data: &Path) -> Vec<PathBuf> {
-    let mut v = Vec::new();
-    for dir in [
-        "meshes",
-        "rigged/elephant",
-        "rigged/riggedsimple",
-        "rigged/simpleskin",
-        "rigged/test_animation",
-        "rigged/webxr_hand_left",
-    ] {
-        for e in std::fs::read_dir(data.join(dir)).unwrap() {
-            let p = e.unwrap().path();
-            let name = p.file_name().unwrap().to_string_lossy().to_string();
-            if (name.ends_with(".obj") || name.ends_with(".off") || name.ends_with(".ply"))
-                && !name.contains("1600k")
-            {
-                v.push(p);
-            }
-        }
-    }
-    v.sort();
-    v
 }
 
 /// Bones of length zero (a child at its parent's position).
@@ -53,9 +29,11 @@ fn zero_length_bones(s: &Skeleton) -> usize {
 /// the fraction of joints inside closed meshes are printed as measurements.
 #[test]
 fn every_dev_mesh_gives_a_valid_tree() {
-    let Some(data) = test_data::shared_data() else { return };
+    if test_data::shared_data().is_none() {
+        return;
+    }
     let mut rows = Vec::new();
-    for path in dev_meshes(&data) {
+    for path in test_data::dev_meshes() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let s = skeleton_of(&path);
         rig_ir::encode_frame(&s).unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -35,3 +35,31 @@ pub fn shared_data() -> Option<PathBuf> {
 pub fn shared_mesh(name: &str) -> Option<PathBuf> {
     shared_data().map(|d| d.join("meshes").join(name)).filter(|p| p.is_file())
 }
+
+/// Every OBJ/OFF/PLY mesh of the shared data set's dev meshes and rigged models, sorted;
+/// the 1.6M-face koala is left out (it is for benchmarks). Empty if the set is absent.
+pub fn dev_meshes() -> Vec<PathBuf> {
+    let Some(data) = shared_data() else { return Vec::new() };
+    let mut v = Vec::new();
+    for dir in [
+        "meshes",
+        "rigged/elephant",
+        "rigged/riggedsimple",
+        "rigged/simpleskin",
+        "rigged/test_animation",
+        "rigged/webxr_hand_left",
+    ] {
+        let Ok(entries) = std::fs::read_dir(data.join(dir)) else { continue };
+        for e in entries.flatten() {
+            let p = e.path();
+            let name = p.file_name().unwrap_or_default().to_string_lossy().to_string();
+            if (name.ends_with(".obj") || name.ends_with(".off") || name.ends_with(".ply"))
+                && !name.contains("1600k")
+            {
+                v.push(p);
+            }
+        }
+    }
+    v.sort();
+    v
+}

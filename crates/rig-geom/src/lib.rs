@@ -57,6 +57,19 @@ pub fn triangle_area(a: Vec3, b: Vec3, c: Vec3) -> Real {
     0.5 * norm(triangle_normal(a, b, c))
 }
 
+/// The 3×3 rotation (row-major) by `radians` about the unit vector `axis`
+/// (right-handed: counter-clockwise looking down the axis).
+pub fn rotation_matrix(axis: Vec3, radians: Real) -> [[Real; 3]; 3] {
+    let [x, y, z] = axis;
+    let (s, c) = radians.sin_cos();
+    let t = 1.0 - c;
+    [
+        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+    ]
+}
+
 /// Axis-aligned bounding box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aabb {

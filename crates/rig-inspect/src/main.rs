@@ -9,6 +9,8 @@ use clap::Parser;
 use rig_ir::{Contracted, EdgeKind, Frame, MeshGraph, Skeleton};
 use stage_cli::{input_name, CliError};
 
+mod rig;
+
 /// Prints any meshrig frame (from a file or stdin) as a summary, as JSON (`--json`), or
 /// exports the geometry it holds as OBJ (`--obj`).
 ///
@@ -24,9 +26,19 @@ struct Cli {
     json: bool,
     /// Write the frame's geometry as OBJ to PATH (`-` for stdout), in the user's units.
     /// mesh-graph: the welded mesh, joining edges as `l` lines; contracted: the contracted
-    /// mesh (or, with `--iteration`, a kept iteration); skeleton: joints and bones as lines.
+    /// mesh (or, with `--iteration`, a kept iteration); skeleton: joints and bones as lines;
+    /// rig: the mesh with `v x y z r g b` vertex colours (the weights of `--joint` as a heat
+    /// map, or every joint's colour blended by weight).
     #[arg(long, value_name = "PATH")]
     obj: Option<PathBuf>,
+    /// With a rig frame and --obj or --png: show this joint's weights as a heat map (blue 0
+    /// to red 1).
+    #[arg(long, value_name = "NAME")]
+    joint: Option<String>,
+    /// With a rig frame and --png: draw it posed by linear blend skinning, every joint with
+    /// a parent and a child bent by DEG degrees (default 30; negative: `--pose=-30`).
+    #[arg(long, value_name = "DEG", num_args = 0..=1, default_missing_value = "30", requires = "png")]
+    pose: Option<f64>,
     /// With `--obj` on a contracted frame written with `contract --keep-iterations`: export
     /// iteration K (1 = after the first step; 0 = the input mesh).
     #[arg(long, value_name = "K")]
@@ -79,6 +91,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Frame::MeshGraph(g) => serde_json::to_writer(&mut w, g),
             Frame::Contracted(c) => serde_json::to_writer(&mut w, c),
             Frame::Skeleton(k) => serde_json::to_writer(&mut w, k),
+            Frame::Rig(r) => serde_json::to_writer(&mut w, r),
         };
         r.map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
         writeln!(w)
@@ -96,6 +109,21 @@ fn run(cli: Cli) -> Result<(), CliError> {
             frame.kind().name()
         )));
     }
+    let is_rig = matches!(frame, Frame::Rig(_));
+    if (cli.joint.is_some() || cli.pose.is_some()) && !is_rig {
+        return Err(CliError::msg(format!(
+            "{}: --joint and --pose need a rig frame, this is a {} frame",
+            input_name(path),
+            frame.kind().name()
+        )));
+    }
+    if let Some(deg) = cli.pose {
+        if !deg.is_finite() || deg.abs() > 180.0 {
+            return Err(CliError::msg(format!(
+                "--pose {deg}: give an angle from -180 to 180 degrees"
+            )));
+        }
+    }
     if let Some(png) = &cli.png {
         let bytes = render_png(&frame, &cli)?;
         return stage_cli::write_atomic(png, &bytes);
@@ -106,6 +134,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Frame::MeshGraph(g) => graph_obj(g),
             Frame::Contracted(c) => contracted_obj(c, cli.iteration)?,
             Frame::Skeleton(k) => skeleton_obj(k),
+            Frame::Rig(r) => {
+                let joint = cli.joint.as_deref().map(|n| rig::joint_index(r, n)).transpose()?;
+                rig::colored_obj(r, joint)
+            }
         };
         if obj.as_os_str() == "-" {
             let mut out = std::io::stdout().lock();
@@ -149,6 +181,13 @@ fn summary(frame: &Frame, shown: &str) -> String {
             graph_summary(&mut s, &k.contracted.graph);
             contracted_summary(&mut s, &k.contracted);
             skeleton_summary(&mut s, k);
+        }
+        Frame::Rig(r) => {
+            let k = &r.skeleton;
+            graph_summary(&mut s, &k.contracted.graph);
+            contracted_summary(&mut s, &k.contracted);
+            skeleton_summary(&mut s, k);
+            rig::summary(&mut s, r);
         }
     }
     s
@@ -362,6 +401,7 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
         Frame::MeshGraph(g) => &**g,
         Frame::Contracted(c) => &c.graph,
         Frame::Skeleton(k) => &k.contracted.graph,
+        Frame::Rig(r) => &r.skeleton.contracted.graph,
         Frame::SourceMesh(_) => {
             return Err(CliError::msg(
                 "--png: a source-mesh frame has nothing to render; run mesh-graph",
@@ -369,7 +409,7 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
         }
     };
     let w = &g.welded;
-    let bbox = rig_geom::Aabb::of_points(&w.positions);
+    let mut bbox = rig_geom::Aabb::of_points(&w.positions);
     let line = (cli.size as f32 / 512.0).max(1.0);
     let joining: Vec<[u32; 2]> =
         g.edges.iter().filter(|e| e.kind == EdgeKind::Joining).map(|e| [e.a, e.b]).collect();
@@ -379,7 +419,56 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
     let joint_pos: Vec<[f64; 3]>;
     let bones: Vec<[u32; 2]>;
     let region_colors: Vec<[f32; 3]>;
+    let posed_verts: Vec<[f64; 3]>;
     let layers: Vec<Layer<'_>> = match frame {
+        Frame::Rig(r) => {
+            let joint = cli.joint.as_deref().map(|n| rig::joint_index(r, n)).transpose()?;
+            region_colors = rig::vertex_colors(r, joint);
+            let toward =
+                rig_render::camera_toward(cli.view.unwrap_or(rig_render::View::Front), cli.up);
+            (posed_verts, joint_pos) = match cli.pose {
+                Some(deg) => {
+                    let (v, j) = rig::posed(r, deg, toward);
+                    bbox = rig_geom::Aabb::of_points(&v);
+                    (v, j)
+                }
+                None => (
+                    w.positions.clone(),
+                    r.skeleton
+                        .joints
+                        .iter()
+                        .map(|j| g.normalization.to_normalized(j.position))
+                        .collect(),
+                ),
+            };
+            bones = r
+                .skeleton
+                .joints
+                .iter()
+                .enumerate()
+                .filter_map(|(i, j)| j.parent.map(|p| [p, i as u32]))
+                .collect();
+            vec![
+                Layer::ColoredMesh {
+                    positions: &posed_verts,
+                    triangles: &w.triangles,
+                    colors: &region_colors,
+                    alpha: 1.0,
+                },
+                Layer::Lines {
+                    positions: &joint_pos,
+                    segments: &bones,
+                    color: [0.1, 0.1, 0.1],
+                    width: 1.5 * line,
+                },
+                Layer::Points {
+                    positions: &joint_pos,
+                    indices: None,
+                    color: [0.1, 0.1, 0.1],
+                    radius: 2.0 * line,
+                },
+            ]
+        }
         Frame::Skeleton(k) => {
             joint_pos =
                 k.joints.iter().map(|j| g.normalization.to_normalized(j.position)).collect();

@@ -2,12 +2,12 @@
 
 use serde::{de::DeserializeOwned, Serialize};
 
-use crate::{Contracted, MeshGraph, Skeleton, SourceMesh, Validate, ValidationError};
+use crate::{Contracted, MeshGraph, Rig, Skeleton, SourceMesh, Validate, ValidationError};
 
 /// First four bytes of every frame.
 pub const MAGIC: [u8; 4] = *b"MRIG";
 /// Bumped whenever a payload type changes shape.
-pub const FORMAT_VERSION: u16 = 4;
+pub const FORMAT_VERSION: u16 = 5;
 /// The decoder refuses to claim more than this many bytes, whatever sizes a file states.
 pub const MAX_FRAME_BYTES: usize = 8 << 30;
 const HEADER_LEN: usize = 7;
@@ -118,6 +118,9 @@ impl Payload for Contracted {
 impl Payload for Skeleton {
     const KIND: PayloadKind = PayloadKind::Skeleton;
 }
+impl Payload for Rig {
+    const KIND: PayloadKind = PayloadKind::Rig;
+}
 
 /// Any frame, for tools (like `rig-inspect`) that accept every kind.
 #[derive(Debug, Clone, PartialEq)]
@@ -126,6 +129,7 @@ pub enum Frame {
     MeshGraph(Box<MeshGraph>),
     Contracted(Box<Contracted>),
     Skeleton(Box<Skeleton>),
+    Rig(Box<Rig>),
 }
 
 impl Frame {
@@ -135,6 +139,7 @@ impl Frame {
             Frame::MeshGraph(_) => PayloadKind::MeshGraph,
             Frame::Contracted(_) => PayloadKind::Contracted,
             Frame::Skeleton(_) => PayloadKind::Skeleton,
+            Frame::Rig(_) => PayloadKind::Rig,
         }
     }
 }
@@ -217,12 +222,7 @@ pub fn decode_frame(bytes: &[u8]) -> Result<Frame, FrameError> {
         PayloadKind::MeshGraph => Frame::MeshGraph(Box::new(decode_body(bytes)?)),
         PayloadKind::Contracted => Frame::Contracted(Box::new(decode_body(bytes)?)),
         PayloadKind::Skeleton => Frame::Skeleton(Box::new(decode_body(bytes)?)),
-        other => {
-            return Err(FrameError::Corrupt {
-                kind: other,
-                detail: "this build cannot read that kind yet".to_string(),
-            })
-        }
+        PayloadKind::Rig => Frame::Rig(Box::new(decode_body(bytes)?)),
     })
 }
 

@@ -159,6 +159,8 @@ pub enum StopReason {
     /// A step was non-finite, blew up, or the system could not be factorised; the last
     /// good positions were kept.
     Reverted,
+    /// Contraction was not run: the skeleton came from a file (`skinweights --skeleton`).
+    Skipped,
 }
 
 impl StopReason {
@@ -168,6 +170,7 @@ impl StopReason {
             StopReason::Stationary => "came to rest (mean step below threshold)",
             StopReason::MaxIterations => "iteration limit reached",
             StopReason::Reverted => "stopped at a bad step; kept the last good positions",
+            StopReason::Skipped => "not run (the skeleton came from a file)",
         }
     }
 }
@@ -265,4 +268,71 @@ pub struct Skeleton {
     /// For every welded vertex, its joint.
     pub joint_of_vertex: Vec<u32>,
     pub report: SkeletonReport,
+}
+
+/// What a joint's geodesic distance is measured to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DistanceTo {
+    /// The joint's point (Madaras eq. 3).
+    Joints,
+    /// The bone segments from the joint to its children (a leaf drives no bone).
+    Bones,
+}
+
+impl DistanceTo {
+    pub fn name(self) -> &'static str {
+        match self {
+            DistanceTo::Joints => "joints",
+            DistanceTo::Bones => "bones",
+        }
+    }
+}
+
+/// The skinning parameters actually used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkinParams {
+    pub max_influences: u32,
+    /// Weights ∝ gd^-falloff.
+    pub falloff: Real,
+    pub distance_to: DistanceTo,
+    /// `None`: the skeleton came from `skeletonize`; otherwise the file it was read from.
+    pub skeleton_file: Option<String>,
+}
+
+/// One (joint, weight) pair of a vertex.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Influence {
+    pub joint: u32,
+    /// In (0, 1]; a vertex's weights sum to 1.
+    pub weight: Real,
+}
+
+/// What `skinweights` measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct SkinReport {
+    /// Largest geodesic distance to a vertex's nearest joint (normalised units).
+    pub max_nearest_distance: Real,
+    /// Vertices whose strongest joint is each joint (`#J`).
+    pub dominant_vertices: Vec<u64>,
+}
+
+/// Output of `skinweights`: the skeleton frame plus skin weights per welded vertex.
+///
+/// The influences of welded vertex `i` are `influences[offsets[i]..offsets[i + 1]]`,
+/// strongest first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rig {
+    pub skeleton: Skeleton,
+    /// `#W + 1`, non-decreasing, from 0 to `influences.len()`.
+    pub offsets: Vec<u32>,
+    pub influences: Vec<Influence>,
+    pub params: SkinParams,
+    pub report: SkinReport,
+}
+
+impl Rig {
+    /// The influences of welded vertex `i`, strongest first.
+    pub fn influences_of(&self, i: usize) -> &[Influence] {
+        &self.influences[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
 }

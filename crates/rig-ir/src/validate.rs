@@ -1,6 +1,6 @@
 //! Checks run on every payload after decoding and before encoding.
 
-use crate::{Contracted, MeshGraph, Real, Skeleton, SourceMesh, WeldedMesh};
+use crate::{Contracted, MeshGraph, Real, Rig, Skeleton, SourceMesh, WeldedMesh};
 
 /// A payload that breaks an invariant downstream code relies on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -25,6 +25,8 @@ pub enum ValidationError {
     NoTriangles,
     #[error("joint {joint}: {why}")]
     BadJoint { joint: usize, why: String },
+    #[error("vertex {vertex}: {why}")]
+    BadWeights { vertex: usize, why: String },
 }
 
 /// Validation after decoding; see the crate docs.
@@ -223,6 +225,75 @@ impl Validate for Skeleton {
                 joint: 0,
                 why: format!("vertex {v} belongs to no joint"),
             });
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Rig {
+    fn validate(&self) -> Result<(), ValidationError> {
+        self.skeleton.validate()?;
+        let n = self.skeleton.contracted.graph.welded.positions.len();
+        let joints = self.skeleton.joints.len();
+        let max = self.params.max_influences as usize;
+        if max == 0 {
+            return Err(ValidationError::BadWeights {
+                vertex: 0,
+                why: "max_influences is 0".into(),
+            });
+        }
+        if !(self.params.falloff.is_finite() && self.params.falloff > 0.0) {
+            return Err(ValidationError::BadWeights {
+                vertex: 0,
+                why: format!("falloff {} is not a positive number", self.params.falloff),
+            });
+        }
+        if self.offsets.len() != n + 1 {
+            return Err(ValidationError::LengthMismatch {
+                what: "weight offsets",
+                got: self.offsets.len(),
+                expected: n + 1,
+            });
+        }
+        if self.offsets[0] != 0 || self.offsets[n] as usize != self.influences.len() {
+            return Err(ValidationError::BadWeights {
+                vertex: 0,
+                why: "weight offsets do not span the influence list".into(),
+            });
+        }
+        if self.report.dominant_vertices.len() != joints {
+            return Err(ValidationError::LengthMismatch {
+                what: "dominant_vertices",
+                got: self.report.dominant_vertices.len(),
+                expected: joints,
+            });
+        }
+        for i in 0..n {
+            let bad = |why: String| Err(ValidationError::BadWeights { vertex: i, why });
+            let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+            if b < a {
+                return bad("weight offsets decrease".into());
+            }
+            let inf = &self.influences[a..b];
+            if inf.is_empty() || inf.len() > max {
+                return bad(format!("{} influences (allowed 1 to {max})", inf.len()));
+            }
+            let mut sum = 0.0;
+            for (k, x) in inf.iter().enumerate() {
+                if x.joint as usize >= joints {
+                    return bad(format!("joint {} out of range ({joints} joints)", x.joint));
+                }
+                if !(x.weight > 0.0 && x.weight <= 1.0) {
+                    return bad(format!("weight {} is not in (0, 1]", x.weight));
+                }
+                if inf[..k].iter().any(|y| y.joint == x.joint) {
+                    return bad(format!("joint {} listed twice", x.joint));
+                }
+                sum += x.weight;
+            }
+            if (sum - 1.0).abs() > 1e-6 {
+                return bad(format!("weights sum to {sum}, not 1"));
+            }
         }
         Ok(())
     }

@@ -190,6 +190,11 @@ impl Projector {
     }
 }
 
+/// The direction from the model toward the camera of `view` (model axes).
+pub fn camera_toward(view: View, up: Up) -> Vec3 {
+    basis(view, up).toward
+}
+
 /// Renders `layers` in one view into a new `w × h` image.
 pub fn render(layers: &[Layer<'_>], bbox: &Aabb, view: View, up: Up, w: u32, h: u32) -> Image {
     let mut img = Image::new(w, h, [1.0, 1.0, 1.0]);

@@ -1,0 +1,202 @@
+//! `collada-write`: reads a rig frame, writes a skinned COLLADA document.
+
+use std::io::{IsTerminal, Write};
+use std::process::ExitCode;
+
+use clap::{Parser, ValueEnum};
+use collada_write::{Options, UpAxis, Version};
+use rig_ir::Rig;
+use stage_cli::{input_name, CliError, IoArgs, Log};
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Up {
+    X,
+    Y,
+    Z,
+}
+
+/// Stage 5 of meshrig: write a rig frame (from `skinweights`) as a skinned COLLADA document
+/// that Blender, Assimp-based engines, three.js, Maya and 3ds Max import: the original mesh
+/// (positions, normals, UVs), one material, the skin controller, the joint tree and, with
+/// --demo-animation, a short clip that bends every chain.
+///
+/// Example: mesh-graph cat.obj | contract | skeletonize | skinweights | collada-write -o cat.dae
+#[derive(Debug, Parser)]
+#[command(name = "collada-write", disable_version_flag = true)]
+struct Cli {
+    #[command(flatten)]
+    io: IoArgs,
+    /// COLLADA version to write [1.5.0, 1.4.1 (older importers, OpenSceneGraph)].
+    #[arg(long, value_name = "VERSION", default_value = "1.5.0", value_parser = parse_version)]
+    version: Version,
+    /// Add a one-second clip that bends every joint with a parent and a child.
+    #[arg(long)]
+    demo_animation: bool,
+    /// How far the demo clip bends each joint, in degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 30.0,
+        requires = "demo_animation",
+        allow_negative_numbers = true
+    )]
+    demo_degrees: f64,
+    /// The mesh's up axis, written as <up_axis> (the data is never rotated).
+    #[arg(long, value_enum, value_name = "AXIS", default_value_t = Up::Y)]
+    up_axis: Up,
+    /// Metres per unit of the mesh's coordinates, written as <unit>.
+    #[arg(long, value_name = "METERS", default_value_t = 1.0)]
+    unit_meter: f64,
+    /// Name of that unit.
+    #[arg(long, value_name = "NAME", default_value = "meter")]
+    unit_name: String,
+    /// Timestamp for <created>/<modified> [RFC 3339, e.g. 2026-12-13T10:00:00Z]. Default:
+    /// $SOURCE_DATE_EPOCH if set, else 1970-01-01T00:00:00Z, so the same input always
+    /// gives the same bytes.
+    #[arg(long, value_name = "TIME", value_parser = parse_time)]
+    created: Option<String>,
+    /// Print the version of collada-write.
+    #[arg(short = 'V', long = "tool-version", action = clap::ArgAction::Version)]
+    tool_version: Option<bool>,
+}
+
+fn parse_version(s: &str) -> Result<Version, String> {
+    match s {
+        "1.5.0" | "1.5" => Ok(Version::V1_5_0),
+        "1.4.1" | "1.4" => Ok(Version::V1_4_1),
+        _ => Err(format!("unknown COLLADA version `{s}` (1.5.0 or 1.4.1)")),
+    }
+}
+
+/// Accepts `YYYY-MM-DDThh:mm:ss` with an optional `Z` or `±hh:mm`.
+fn parse_time(s: &str) -> Result<String, String> {
+    let b = s.as_bytes();
+    let digits =
+        |r: std::ops::Range<usize>| b.get(r).is_some_and(|d| d.iter().all(u8::is_ascii_digit));
+    let ok = b.len() >= 19
+        && digits(0..4)
+        && b[4] == b'-'
+        && digits(5..7)
+        && b[7] == b'-'
+        && digits(8..10)
+        && b[10] == b'T'
+        && digits(11..13)
+        && b[13] == b':'
+        && digits(14..16)
+        && b[16] == b':'
+        && digits(17..19)
+        && match &s[19..] {
+            "" | "Z" => true,
+            tz => {
+                tz.len() == 6
+                    && (tz.starts_with('+') || tz.starts_with('-'))
+                    && tz.as_bytes()[3] == b':'
+            }
+        };
+    if ok {
+        Ok(s.to_string())
+    } else {
+        Err(format!("`{s}` is not a date-time like 2026-12-13T10:00:00Z"))
+    }
+}
+
+/// Seconds since 1970 as `YYYY-MM-DDThh:mm:ssZ` (proleptic Gregorian, UTC).
+fn utc_from_epoch(secs: i64) -> String {
+    let days = secs.div_euclid(86_400);
+    let rem = secs.rem_euclid(86_400);
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    stage_cli::run_main("collada-write", || run(cli))
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    let log = Log::new("collada-write", cli.io.quiet);
+    let path = cli.io.input.as_deref();
+    let shown = input_name(path);
+    let created = match (cli.created, std::env::var("SOURCE_DATE_EPOCH")) {
+        (Some(c), _) => c,
+        (None, Ok(e)) => match e.trim().parse::<i64>() {
+            Ok(secs) if (0..253_402_300_800).contains(&secs) => utc_from_epoch(secs),
+            _ => {
+                return Err(CliError::msg(format!(
+                    "SOURCE_DATE_EPOCH={e}: not a number of seconds"
+                )))
+            }
+        },
+        (None, Err(_)) => collada_write::DEFAULT_CREATED.to_string(),
+    };
+    let options = Options {
+        version: cli.version,
+        demo_animation: cli.demo_animation,
+        demo_degrees: cli.demo_degrees,
+        created,
+        unit_name: cli.unit_name,
+        unit_meter: cli.unit_meter,
+        up_axis: match cli.up_axis {
+            Up::X => UpAxis::X,
+            Up::Y => UpAxis::Y,
+            Up::Z => UpAxis::Z,
+        },
+    };
+    let rig: Rig = stage_cli::read_frame(path)?;
+    let write = |w: &mut dyn Write| {
+        collada_write::write_document(&rig, &options, w).map_err(std::io::Error::other)
+    };
+    match cli.io.output.as_deref() {
+        Some(out) => stage_cli::write_atomic_with(out, write)?,
+        None => {
+            let stdout = std::io::stdout();
+            if stdout.is_terminal() {
+                return Err(CliError::msg(
+                    "refusing to print a whole COLLADA document to a terminal: use -o FILE.dae or a pipe",
+                ));
+            }
+            let mut lock = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
+            write(&mut lock)
+                .and_then(|()| lock.flush())
+                .map_err(|e| CliError(format!("<stdout>: {e}")))?;
+        }
+    }
+    log.done(format_args!(
+        "COLLADA {} from {shown}: {} positions, {} triangles, {} joints{}",
+        options.version.attribute(),
+        rig.skeleton.contracted.graph.source.positions.len(),
+        rig.skeleton.contracted.graph.source.triangles.len(),
+        rig.skeleton.joints.len(),
+        if options.demo_animation { ", demo animation" } else { "" }
+    ));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn epoch_seconds_become_utc_dates() {
+        assert_eq!(utc_from_epoch(0), "1970-01-01T00:00:00Z");
+        assert_eq!(utc_from_epoch(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(utc_from_epoch(1_796_947_200 + 3_723), "2026-12-11T01:02:03Z");
+    }
+
+    #[test]
+    fn timestamps_are_checked() {
+        assert!(parse_time("2026-12-13T10:00:00Z").is_ok());
+        assert!(parse_time("2026-12-13T10:00:00+01:00").is_ok());
+        assert!(parse_time("2026-12-13 10:00").is_err());
+        assert!(parse_time("yesterday").is_err());
+    }
+}

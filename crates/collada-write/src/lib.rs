@@ -1,0 +1,661 @@
+//! Stage 5 of meshrig: a skinned COLLADA document from a rig frame.
+//!
+//! The document follows the writer rules of `../shared/collada/README.md`, each found by
+//! loading files in real importers (Assimp, three.js, Blender, OpenCOLLADA, pycollada,
+//! OpenSceneGraph): elements in XSD order, the user's original geometry (positions,
+//! normals and UVs as separate indexed inputs, so seams stay seams), an identity bind
+//! shape matrix, joints as `type="JOINT"` nodes with id = sid = name under a plain
+//! armature node, a `Name_array` of joint sids, row-major inverse bind matrices, the scene
+//! pose equal to the bind pose, and `vertex_weights` per source position.
+//!
+//! Joints carry no rotation in the bind pose: each joint's `<matrix>` is the translation
+//! from its parent, and its inverse bind matrix is the translation by minus its position.
+
+use std::fmt::Write as _;
+use std::io::Write;
+
+use rig_geom::{cross, norm, Real, Vec3};
+use rig_ir::Rig;
+use xml::writer::{EmitterConfig, EventWriter, XmlEvent};
+
+/// Which COLLADA version to write; the bodies are identical.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Version {
+    V1_5_0,
+    V1_4_1,
+}
+
+impl Version {
+    pub fn namespace(self) -> &'static str {
+        match self {
+            Version::V1_5_0 => "http://www.collada.org/2008/03/COLLADASchema",
+            Version::V1_4_1 => "http://www.collada.org/2005/11/COLLADASchema",
+        }
+    }
+
+    pub fn attribute(self) -> &'static str {
+        match self {
+            Version::V1_5_0 => "1.5.0",
+            Version::V1_4_1 => "1.4.1",
+        }
+    }
+}
+
+/// The document's up axis (the data is never rotated: this describes it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UpAxis {
+    X,
+    Y,
+    Z,
+}
+
+impl UpAxis {
+    pub fn name(self) -> &'static str {
+        match self {
+            UpAxis::X => "X_UP",
+            UpAxis::Y => "Y_UP",
+            UpAxis::Z => "Z_UP",
+        }
+    }
+
+    fn vector(self) -> Vec3 {
+        match self {
+            UpAxis::X => [1.0, 0.0, 0.0],
+            UpAxis::Y => [0.0, 1.0, 0.0],
+            UpAxis::Z => [0.0, 0.0, 1.0],
+        }
+    }
+}
+
+/// Options of `collada-write`; see `collada-write --help`.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub version: Version,
+    /// Add a one-second clip bending every joint that has a parent and a child.
+    pub demo_animation: bool,
+    /// Bend of the demo clip at its end, degrees.
+    pub demo_degrees: Real,
+    /// `xs:dateTime` for `<created>` and `<modified>`.
+    pub created: String,
+    pub unit_name: String,
+    /// Metres per unit of the user's coordinates.
+    pub unit_meter: Real,
+    pub up_axis: UpAxis,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            version: Version::V1_5_0,
+            demo_animation: false,
+            demo_degrees: 30.0,
+            created: DEFAULT_CREATED.to_string(),
+            unit_name: "meter".to_string(),
+            unit_meter: 1.0,
+            up_axis: UpAxis::Y,
+        }
+    }
+}
+
+/// Timestamp written unless one is asked for, so the same input gives the same bytes.
+pub const DEFAULT_CREATED: &str = "1970-01-01T00:00:00Z";
+
+/// Why a document could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{0} is not finite; refusing to write NaN or infinity")]
+    NonFinite(String),
+    #[error("option {0}")]
+    BadOption(String),
+    #[error("{0}")]
+    Xml(#[from] xml::writer::Error),
+}
+
+/// `[A-Za-z_][A-Za-z0-9_.-]*` (an NCName that every importer accepts).
+pub fn sanitize(raw: &str) -> String {
+    let mut s: String = raw
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') { c } else { '_' })
+        .collect();
+    if !s.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_') {
+        s.insert(0, '_');
+    }
+    s
+}
+
+/// Unique ids: sanitised, then suffixed `_2`, `_3`, ... until unused.
+#[derive(Debug, Default)]
+struct Ids(std::collections::HashSet<String>);
+
+impl Ids {
+    fn take(&mut self, raw: &str) -> String {
+        let base = sanitize(raw);
+        let mut id = base.clone();
+        let mut k = 2;
+        while !self.0.insert(id.clone()) {
+            id = format!("{base}_{k}");
+            k += 1;
+        }
+        id
+    }
+}
+
+type Mat4 = [[Real; 4]; 4];
+
+fn translation(t: Vec3) -> Mat4 {
+    [[1.0, 0.0, 0.0, t[0]], [0.0, 1.0, 0.0, t[1]], [0.0, 0.0, 1.0, t[2]], [0.0, 0.0, 0.0, 1.0]]
+}
+
+fn rotation(axis: Vec3, degrees: Real) -> Mat4 {
+    let r = rig_geom::rotation_matrix(axis, degrees.to_radians());
+    let mut m = translation([0.0; 3]);
+    for i in 0..3 {
+        m[i][..3].copy_from_slice(&r[i]);
+    }
+    m
+}
+
+fn mul(a: &Mat4, b: &Mat4) -> Mat4 {
+    let mut m = [[0.0; 4]; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            m[i][j] = (0..4).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    m
+}
+
+fn push_num(s: &mut String, x: Real) {
+    // Rust's `Display` for f64: shortest round-trip digits, `.` decimal point, no locale.
+    let _ = write!(s, "{}", if x == 0.0 { 0.0 } else { x });
+}
+
+fn push_matrix(s: &mut String, m: &Mat4) {
+    for (i, row) in m.iter().enumerate() {
+        for (j, &x) in row.iter().enumerate() {
+            if i + j > 0 {
+                s.push(' ');
+            }
+            push_num(s, x);
+        }
+    }
+}
+
+fn numbers<'a>(values: impl Iterator<Item = &'a Real>) -> String {
+    let mut s = String::new();
+    for (i, &x) in values.enumerate() {
+        if i > 0 {
+            s.push(' ');
+        }
+        push_num(&mut s, x);
+    }
+    s
+}
+
+fn finite(what: &str, values: &[Real]) -> Result<(), Error> {
+    match values.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(Error::NonFinite(format!("{what} value {i}"))),
+        None => Ok(()),
+    }
+}
+
+struct Doc<W: Write> {
+    w: EventWriter<W>,
+}
+
+impl<W: Write> Doc<W> {
+    fn open(&mut self, name: &str, attrs: &[(&str, &str)]) -> Result<(), Error> {
+        let mut e = XmlEvent::start_element(name);
+        for &(k, v) in attrs {
+            e = e.attr(k, v);
+        }
+        self.w.write(e)?;
+        Ok(())
+    }
+
+    fn close(&mut self) -> Result<(), Error> {
+        self.w.write(XmlEvent::end_element())?;
+        Ok(())
+    }
+
+    fn leaf(&mut self, name: &str, attrs: &[(&str, &str)], text: &str) -> Result<(), Error> {
+        self.open(name, attrs)?;
+        if !text.is_empty() {
+            self.w.write(XmlEvent::characters(text))?;
+        }
+        self.close()
+    }
+
+    /// `<source>` with a float or Name array and its accessor.
+    fn source(
+        &mut self,
+        id: &str,
+        array: &str,
+        count: usize,
+        text: &str,
+        stride: usize,
+        params: &[(&str, &str)],
+    ) -> Result<(), Error> {
+        self.open("source", &[("id", id)])?;
+        let array_id = format!("{id}-array");
+        self.leaf(array, &[("id", &array_id), ("count", &count.to_string())], text)?;
+        self.open("technique_common", &[])?;
+        let url = format!("#{array_id}");
+        let acount = (count / stride.max(1)).to_string();
+        let stride = stride.to_string();
+        self.open("accessor", &[("source", &url), ("count", &acount), ("stride", &stride)])?;
+        for &(name, ty) in params {
+            self.leaf("param", &[("name", name), ("type", ty)], "")?;
+        }
+        self.close()?;
+        self.close()?;
+        self.close()
+    }
+}
+
+/// Writes the COLLADA document of `rig` to `out`.
+pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(), Error> {
+    if !(options.unit_meter.is_finite() && options.unit_meter > 0.0) {
+        return Err(Error::BadOption(format!(
+            "--unit-meter {}: must be a positive number",
+            options.unit_meter
+        )));
+    }
+    if !options.demo_degrees.is_finite() {
+        return Err(Error::BadOption("--demo-degrees must be finite".into()));
+    }
+    let skeleton = &rig.skeleton;
+    let graph = &skeleton.contracted.graph;
+    let src = &graph.source;
+    let joints = &skeleton.joints;
+
+    // Ids: joints first (their names are what artists see), then everything else.
+    let mut ids = Ids::default();
+    let joint_ids: Vec<String> = joints.iter().map(|j| ids.take(&j.name)).collect();
+    let base = ids.take(if src.name.is_empty() { "mesh" } else { &src.name });
+    let armature = ids.take("Armature");
+    let scene = ids.take("Scene");
+    let material = ids.take("Material");
+    let effect = ids.take(&format!("{material}-effect"));
+    let mesh_id = ids.take(&format!("{base}-mesh"));
+    let skin_id = ids.take(&format!("{base}-skin"));
+    let symbol = "material0";
+
+    let flat = |p: &[[Real; 3]]| -> Vec<Real> { p.iter().flatten().copied().collect() };
+    let positions = flat(&src.positions);
+    finite("position", &positions)?;
+    let normals = flat(&src.normals);
+    finite("normal", &normals)?;
+    let uvs: Vec<Real> = src.uvs.iter().flatten().copied().collect();
+    finite("uv", &uvs)?;
+    let has_normals = !src.normal_corners.is_empty() && !src.normals.is_empty();
+    let has_uvs = !src.uv_corners.is_empty() && !src.uvs.is_empty();
+    let joint_pos: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
+    finite("joint position", &flat(&joint_pos))?;
+
+    let mut w = Doc {
+        w: EmitterConfig::new()
+            .perform_indent(true)
+            .write_document_declaration(true)
+            .create_writer(out),
+    };
+    w.w.write(XmlEvent::StartDocument {
+        version: xml::common::XmlVersion::Version10,
+        encoding: Some("utf-8"),
+        standalone: None,
+    })?;
+    w.w.write(
+        XmlEvent::start_element("COLLADA")
+            .default_ns(options.version.namespace())
+            .attr("version", options.version.attribute()),
+    )?;
+
+    // asset
+    w.open("asset", &[])?;
+    w.open("contributor", &[])?;
+    w.leaf("authoring_tool", &[], &format!("meshrig collada-write {}", env!("CARGO_PKG_VERSION")))?;
+    w.leaf(
+        "comments",
+        &[],
+        &format!(
+            "rigged from {} ({}): {} joints, up to {} influences per vertex, distance to {}",
+            src.name,
+            src.format,
+            joints.len(),
+            rig.params.max_influences,
+            rig.params.distance_to.name()
+        ),
+    )?;
+    w.close()?;
+    w.leaf("created", &[], &options.created)?;
+    w.leaf("modified", &[], &options.created)?;
+    let mut meter = String::new();
+    push_num(&mut meter, options.unit_meter);
+    w.leaf("unit", &[("name", &sanitize(&options.unit_name)), ("meter", &meter)], "")?;
+    w.leaf("up_axis", &[], options.up_axis.name())?;
+    w.close()?;
+
+    // material
+    w.open("library_effects", &[])?;
+    w.open("effect", &[("id", &effect)])?;
+    w.open("profile_COMMON", &[])?;
+    w.open("technique", &[("sid", "common")])?;
+    w.open("lambert", &[])?;
+    w.open("diffuse", &[])?;
+    w.leaf("color", &[("sid", "diffuse")], "0.8 0.8 0.8 1")?;
+    w.close()?;
+    w.open("index_of_refraction", &[])?;
+    w.leaf("float", &[("sid", "ior")], "1.45")?;
+    w.close()?;
+    w.close()?;
+    w.close()?;
+    w.close()?;
+    w.close()?;
+    w.close()?;
+    w.open("library_materials", &[])?;
+    w.open("material", &[("id", &material), ("name", &material)])?;
+    w.leaf("instance_effect", &[("url", &format!("#{effect}"))], "")?;
+    w.close()?;
+    w.close()?;
+
+    // geometry
+    w.open("library_geometries", &[])?;
+    w.open("geometry", &[("id", &mesh_id), ("name", &base)])?;
+    w.open("mesh", &[])?;
+    let xyz = [("X", "float"), ("Y", "float"), ("Z", "float")];
+    let pos_id = format!("{mesh_id}-positions");
+    w.source(&pos_id, "float_array", positions.len(), &numbers(positions.iter()), 3, &xyz)?;
+    let nrm_id = format!("{mesh_id}-normals");
+    if has_normals {
+        w.source(&nrm_id, "float_array", normals.len(), &numbers(normals.iter()), 3, &xyz)?;
+    }
+    let uv_id = format!("{mesh_id}-uvs");
+    if has_uvs {
+        let st = [("S", "float"), ("T", "float")];
+        w.source(&uv_id, "float_array", uvs.len(), &numbers(uvs.iter()), 2, &st)?;
+    }
+    let vtx_id = format!("{mesh_id}-vertices");
+    w.open("vertices", &[("id", &vtx_id)])?;
+    w.leaf("input", &[("semantic", "POSITION"), ("source", &format!("#{pos_id}"))], "")?;
+    w.close()?;
+    w.open("triangles", &[("material", symbol), ("count", &src.triangles.len().to_string())])?;
+    let mut offset = 0;
+    w.leaf(
+        "input",
+        &[("semantic", "VERTEX"), ("source", &format!("#{vtx_id}")), ("offset", "0")],
+        "",
+    )?;
+    if has_normals {
+        offset += 1;
+        w.leaf(
+            "input",
+            &[
+                ("semantic", "NORMAL"),
+                ("source", &format!("#{nrm_id}")),
+                ("offset", &offset.to_string()),
+            ],
+            "",
+        )?;
+    }
+    if has_uvs {
+        offset += 1;
+        w.leaf(
+            "input",
+            &[
+                ("semantic", "TEXCOORD"),
+                ("source", &format!("#{uv_id}")),
+                ("offset", &offset.to_string()),
+                ("set", "0"),
+            ],
+            "",
+        )?;
+    }
+    let mut p = String::with_capacity(src.triangles.len() * 3 * (offset + 1) * 7);
+    for (f, t) in src.triangles.iter().enumerate() {
+        for c in 0..3 {
+            if f + c > 0 {
+                p.push(' ');
+            }
+            let _ = write!(p, "{}", t[c]);
+            if has_normals {
+                let _ = write!(p, " {}", src.normal_corners[f][c]);
+            }
+            if has_uvs {
+                let _ = write!(p, " {}", src.uv_corners[f][c]);
+            }
+        }
+    }
+    w.leaf("p", &[], &p)?;
+    drop(p);
+    w.close()?; // triangles
+    w.close()?; // mesh
+    w.close()?; // geometry
+    w.close()?; // library_geometries
+
+    // skin controller
+    w.open("library_controllers", &[])?;
+    w.open("controller", &[("id", &skin_id), ("name", &skin_id)])?;
+    w.open("skin", &[("source", &format!("#{mesh_id}"))])?;
+    let mut identity = String::new();
+    push_matrix(&mut identity, &translation([0.0; 3]));
+    w.leaf("bind_shape_matrix", &[], &identity)?;
+    let jn_id = format!("{skin_id}-joints");
+    w.source(&jn_id, "Name_array", joints.len(), &joint_ids.join(" "), 1, &[("JOINT", "name")])?;
+    let mut ibm = String::new();
+    for (k, q) in joint_pos.iter().enumerate() {
+        if k > 0 {
+            ibm.push(' ');
+        }
+        push_matrix(&mut ibm, &translation([-q[0], -q[1], -q[2]]));
+    }
+    let ibm_id = format!("{skin_id}-bind_poses");
+    w.source(&ibm_id, "float_array", 16 * joints.len(), &ibm, 16, &[("TRANSFORM", "float4x4")])?;
+    // One weight per (position, influence); weights are shared by welded duplicates.
+    let of_source = &graph.welded.vertex_of_source;
+    let mut weights = String::new();
+    let mut vcount = String::new();
+    let mut v = String::new();
+    let mut wcount = 0usize;
+    for (i, &welded) in of_source.iter().enumerate() {
+        let inf = rig.influences_of(welded as usize);
+        if i > 0 {
+            vcount.push(' ');
+        }
+        let _ = write!(vcount, "{}", inf.len());
+        for x in inf {
+            if !(x.weight.is_finite() && x.weight > 0.0) {
+                return Err(Error::NonFinite(format!("weight of position {i}")));
+            }
+            if wcount > 0 {
+                weights.push(' ');
+                v.push(' ');
+            }
+            push_num(&mut weights, x.weight);
+            let _ = write!(v, "{} {}", x.joint, wcount);
+            wcount += 1;
+        }
+    }
+    let wt_id = format!("{skin_id}-weights");
+    w.source(&wt_id, "float_array", wcount, &weights, 1, &[("WEIGHT", "float")])?;
+    drop(weights);
+    w.open("joints", &[])?;
+    w.leaf("input", &[("semantic", "JOINT"), ("source", &format!("#{jn_id}"))], "")?;
+    w.leaf("input", &[("semantic", "INV_BIND_MATRIX"), ("source", &format!("#{ibm_id}"))], "")?;
+    w.close()?;
+    w.open("vertex_weights", &[("count", &of_source.len().to_string())])?;
+    w.leaf(
+        "input",
+        &[("semantic", "JOINT"), ("source", &format!("#{jn_id}")), ("offset", "0")],
+        "",
+    )?;
+    w.leaf(
+        "input",
+        &[("semantic", "WEIGHT"), ("source", &format!("#{wt_id}")), ("offset", "1")],
+        "",
+    )?;
+    w.leaf("vcount", &[], &vcount)?;
+    w.leaf("v", &[], &v)?;
+    w.close()?; // vertex_weights
+    w.close()?; // skin
+    w.close()?; // controller
+    w.close()?; // library_controllers
+
+    // local transforms: translation from the parent (the root: from the armature's origin)
+    let local: Vec<Vec3> = joints
+        .iter()
+        .map(|j| {
+            let parent = j.parent.map_or([0.0; 3], |p| joint_pos[p as usize]);
+            [j.position[0] - parent[0], j.position[1] - parent[1], j.position[2] - parent[2]]
+        })
+        .collect();
+    let mut children = vec![Vec::new(); joints.len()];
+    for (k, j) in joints.iter().enumerate() {
+        if let Some(p) = j.parent {
+            children[p as usize].push(k);
+        }
+    }
+
+    if options.demo_animation {
+        let animated: Vec<usize> = (0..joints.len())
+            .filter(|&k| joints[k].parent.is_some() && !children[k].is_empty())
+            .collect();
+        if !animated.is_empty() {
+            w.open("library_animations", &[])?;
+            for &k in &animated {
+                let c = children[k][0];
+                let bone = [
+                    joint_pos[c][0] - joint_pos[k][0],
+                    joint_pos[c][1] - joint_pos[k][1],
+                    joint_pos[c][2] - joint_pos[k][2],
+                ];
+                let mut axis = cross(bone, options.up_axis.vector());
+                if norm(axis) <= 1e-9 * norm(bone) {
+                    axis = cross(bone, [1.0, 0.0, 0.0]);
+                    if norm(axis) <= 1e-9 * norm(bone) {
+                        axis = cross(bone, [0.0, 0.0, 1.0]);
+                    }
+                }
+                let l = norm(axis);
+                let axis =
+                    if l > 0.0 { [axis[0] / l, axis[1] / l, axis[2] / l] } else { [1.0, 0.0, 0.0] };
+                let id = &joint_ids[k];
+                let anim = ids.take(&format!("{id}-anim"));
+                w.open("animation", &[("id", &anim), ("name", id)])?;
+                let times = [0.0, 0.5, 1.0];
+                let mut out = String::new();
+                for (i, &t) in times.iter().enumerate() {
+                    if i > 0 {
+                        out.push(' ');
+                    }
+                    let m = mul(&translation(local[k]), &rotation(axis, options.demo_degrees * t));
+                    push_matrix(&mut out, &m);
+                }
+                let input = format!("{anim}-input");
+                w.source(&input, "float_array", 3, "0 0.5 1", 1, &[("TIME", "float")])?;
+                let output = format!("{anim}-output");
+                w.source(&output, "float_array", 48, &out, 16, &[("TRANSFORM", "float4x4")])?;
+                let interp = format!("{anim}-interpolation");
+                w.source(
+                    &interp,
+                    "Name_array",
+                    3,
+                    "LINEAR LINEAR LINEAR",
+                    1,
+                    &[("INTERPOLATION", "name")],
+                )?;
+                let sampler = format!("{anim}-sampler");
+                w.open("sampler", &[("id", &sampler)])?;
+                w.leaf("input", &[("semantic", "INPUT"), ("source", &format!("#{input}"))], "")?;
+                w.leaf("input", &[("semantic", "OUTPUT"), ("source", &format!("#{output}"))], "")?;
+                w.leaf(
+                    "input",
+                    &[("semantic", "INTERPOLATION"), ("source", &format!("#{interp}"))],
+                    "",
+                )?;
+                w.close()?;
+                w.leaf(
+                    "channel",
+                    &[("source", &format!("#{sampler}")), ("target", &format!("{id}/transform"))],
+                    "",
+                )?;
+                w.close()?;
+            }
+            w.close()?;
+        }
+    }
+
+    // scene: armature → joint tree; the mesh node beside it
+    w.open("library_visual_scenes", &[])?;
+    w.open("visual_scene", &[("id", &scene), ("name", &scene)])?;
+    w.open("node", &[("id", &armature), ("name", &armature), ("type", "NODE")])?;
+    w.leaf("matrix", &[("sid", "transform")], &identity)?;
+    // Depth first with explicit closes.
+    enum Step {
+        Open(usize),
+        Close,
+    }
+    let mut stack = vec![Step::Open(0)];
+    while let Some(step) = stack.pop() {
+        match step {
+            Step::Close => w.close()?,
+            Step::Open(k) => {
+                let id = &joint_ids[k];
+                w.open("node", &[("id", id), ("name", id), ("sid", id), ("type", "JOINT")])?;
+                let mut m = String::new();
+                push_matrix(&mut m, &translation(local[k]));
+                w.leaf("matrix", &[("sid", "transform")], &m)?;
+                stack.push(Step::Close);
+                for &c in children[k].iter().rev() {
+                    stack.push(Step::Open(c));
+                }
+            }
+        }
+    }
+    w.close()?; // armature
+    w.open("node", &[("id", &base), ("name", &base), ("type", "NODE")])?;
+    w.leaf("matrix", &[("sid", "transform")], &identity)?;
+    w.open("instance_controller", &[("url", &format!("#{skin_id}"))])?;
+    w.leaf("skeleton", &[], &format!("#{}", joint_ids[0]))?;
+    w.open("bind_material", &[])?;
+    w.open("technique_common", &[])?;
+    w.leaf("instance_material", &[("symbol", symbol), ("target", &format!("#{material}"))], "")?;
+    w.close()?;
+    w.close()?;
+    w.close()?; // instance_controller
+    w.close()?; // mesh node
+    w.close()?; // visual_scene
+    w.close()?; // library_visual_scenes
+    w.open("scene", &[])?;
+    w.leaf("instance_visual_scene", &[("url", &format!("#{scene}"))], "")?;
+    w.close()?;
+    w.close()?; // COLLADA
+    w.w.into_inner().flush().map_err(|e| Error::Xml(e.into()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_become_ncnames_and_ids_stay_unique() {
+        assert_eq!(sanitize("left hand:01"), "left_hand_01");
+        assert_eq!(sanitize("3d"), "_3d");
+        assert_eq!(sanitize("ok.name-2"), "ok.name-2");
+        let mut ids = Ids::default();
+        assert_eq!(ids.take("root"), "root");
+        assert_eq!(ids.take("root"), "root_2");
+        assert_eq!(ids.take("root"), "root_3");
+    }
+
+    #[test]
+    fn numbers_never_use_exponents_or_negative_zero() {
+        let mut s = String::new();
+        push_num(&mut s, -0.0);
+        s.push(' ');
+        push_num(&mut s, 1e-7);
+        s.push(' ');
+        push_num(&mut s, 0.1 + 0.2);
+        assert_eq!(s, "0 0.0000001 0.30000000000000004");
+    }
+}

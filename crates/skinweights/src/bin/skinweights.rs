@@ -1,0 +1,106 @@
+//! `skinweights`: reads a skeleton frame, writes a rig frame.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, ValueEnum};
+use rig_ir::{DistanceTo, Frame};
+use stage_cli::{input_name, CliError, IoArgs, Log};
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Mode {
+    /// To the joint's point (Madaras eq. 3).
+    Joints,
+    /// To the bone segments the joint drives (from it to its children).
+    Bones,
+}
+
+/// Stage 4 of meshrig: skin weights inversely proportional to the geodesic distance on
+/// the mesh graph (Madaras eqs. 3–4), up to --max-influences joints per vertex, summing
+/// to 1. Reads a skeleton frame (from `skeletonize`), writes a rig frame.
+///
+/// With --skeleton FILE the joints come from a file instead (JSON with a "joints" list of
+/// {name, parent, position}, COLLADA JOINT nodes, or a glTF skin), in the mesh's own
+/// coordinates; the input may then also be a contracted or mesh-graph frame.
+///
+/// Example: mesh-graph cat.obj | contract | skeletonize | skinweights | collada-write -o cat.dae
+#[derive(Debug, Parser)]
+#[command(name = "skinweights", version)]
+struct Cli {
+    #[command(flatten)]
+    io: IoArgs,
+    /// At most N joints influence a vertex (1 to 16; engines expect 4).
+    #[arg(long, value_name = "N", default_value_t = skinweights::Options::default().max_influences)]
+    max_influences: u32,
+    /// Weights fall off as distance^-P (1 = the paper; larger is more local).
+    #[arg(long, value_name = "P", default_value_t = skinweights::Options::default().falloff)]
+    falloff: f64,
+    /// What the geodesic distance is measured to.
+    #[arg(long, value_enum, default_value_t = Mode::Bones)]
+    distance_to: Mode,
+    /// Take the joints from this skeleton file (.json, .dae, .gltf, .glb).
+    #[arg(long, value_name = "FILE")]
+    skeleton: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    threads: usize,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    stage_cli::run_main("skinweights", || run(cli))
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    let log = Log::new("skinweights", cli.io.quiet);
+    let path = cli.io.input.as_deref();
+    let shown = input_name(path);
+    let options = skinweights::Options {
+        max_influences: cli.max_influences,
+        falloff: cli.falloff,
+        distance_to: match cli.distance_to {
+            Mode::Joints => DistanceTo::Joints,
+            Mode::Bones => DistanceTo::Bones,
+        },
+        threads: cli.threads,
+    };
+    let rig = match &cli.skeleton {
+        None => {
+            let skeleton = stage_cli::read_frame(path)?;
+            skinweights::run(skeleton, &options).map_err(|e| CliError::about(&shown, &e))?
+        }
+        Some(file) => {
+            let file_shown = file.display().to_string();
+            let joints = skinweights::skeleton_file::read(file)
+                .map_err(|e| CliError::about(&file_shown, &e))?;
+            let bytes = stage_cli::read_input(path)?;
+            let frame = rig_ir::decode_frame(&bytes).map_err(|e| CliError::about(&shown, &e))?;
+            let contracted = match frame {
+                Frame::MeshGraph(g) => skinweights::uncontracted(*g),
+                Frame::Contracted(c) => *c,
+                Frame::Skeleton(s) => s.contracted,
+                Frame::Rig(r) => r.skeleton.contracted,
+                Frame::SourceMesh(_) => {
+                    return Err(CliError::msg(format!(
+                        "{shown}: expected a mesh-graph, contracted or skeleton frame, got a source-mesh frame"
+                    )))
+                }
+            };
+            log.info(format_args!("{} joints from {file_shown}", joints.len()));
+            skinweights::with_skeleton_file(contracted, &joints, &file_shown, &options)
+                .map_err(|e| CliError::about(&file_shown, &e))?
+        }
+    };
+    let unweighted = rig.report.dominant_vertices.iter().filter(|&&c| c == 0).count();
+    log.info(format_args!(
+        "{} vertices, {} influences ({:.2} per vertex), {} of {} joints dominate no vertex",
+        rig.offsets.len() - 1,
+        rig.influences.len(),
+        rig.influences.len() as f64 / (rig.offsets.len() - 1) as f64,
+        unweighted,
+        rig.skeleton.joints.len()
+    ));
+    let size = stage_cli::write_frame(cli.io.output.as_deref(), &rig)?;
+    log.done(format_args!("{:.1} MiB frame", size as f64 / (1 << 20) as f64));
+    Ok(())
+}

@@ -1,0 +1,471 @@
+//! Stage 4 of meshrig: skin weights inversely proportional to geodesic distance.
+//!
+//! Madaras eq. (3): the geodesic distance from welded vertex `i` to control point `C_k` is
+//! `gd(i, k) = D[i, j] + |C_k − v_j|`, with `v_j` the vertex nearest to `C_k` among the
+//! vertices `C_k` represents and `D` the shortest-path distance on the mesh graph E
+//! (joining edges included, so separate parts get weights too). `D[·, j]` is one Dijkstra
+//! per joint — never an n × n matrix — run on all cores; each keeps only every vertex's
+//! `S` nearest joints, so memory is O(n·S) per thread.
+//!
+//! Eq. (4): `w(i, k) = gd(i, k)^-p / Σ_{k' ∈ S} gd(i, k')^-p` over the set `S` of the
+//! `max_influences` nearest joints (`p` = `falloff`, 1 in the paper).
+//!
+//! [`DistanceTo::Bones`] measures the distance to the bone segments a joint drives (from
+//! the joint to each child) instead of to its point: a multi-source Dijkstra seeded at the
+//! vertices nearest to points sampled along those bones. A leaf drives no bone and gets no
+//! weight (unless it is the only joint).
+//!
+//! A skeleton from a file ([`with_skeleton_file`]) has no vertex regions; there the
+//! nearest vertex is the nearest one whose normal faces away from the point (the point is
+//! behind the surface there), and each joint's region becomes the vertices it dominates.
+
+mod geodesic;
+pub mod skeleton_file;
+
+use rig_geom::{add, cross, dist, dist2, dot, scale, sub, Aabb, KdTree, Real, Vec3};
+use rig_ir::{
+    Contracted, DistanceTo, Influence, Joint, Rig, Skeleton, SkeletonReport, SkinParams,
+    SkinReport, StopReason,
+};
+
+pub use geodesic::{Graph, Heap};
+pub use skeleton_file::{FileJoint, SkeletonFileError};
+
+/// Options of the `skinweights` stage; see `skinweights --help`.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// At most this many joints per vertex (the `S` of eq. 4).
+    pub max_influences: u32,
+    /// Weights ∝ distance^-falloff.
+    pub falloff: Real,
+    pub distance_to: DistanceTo,
+    /// Worker threads; 0 = all cores.
+    pub threads: usize,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options { max_influences: 4, falloff: 1.0, distance_to: DistanceTo::Bones, threads: 0 }
+    }
+}
+
+/// The most influences a vertex may have (COLLADA allows more, engines do not).
+pub const MAX_INFLUENCES: u32 = 16;
+
+/// Samples along each bone in [`DistanceTo::Bones`] mode (both ends included).
+const BONE_SAMPLES: usize = 17;
+
+/// Geodesic distances are clamped below to this (normalised units) so a vertex on a seed
+/// does not get an infinite weight.
+const MIN_DISTANCE: Real = 1e-9;
+
+/// How far (fraction of the mesh's diagonal) a file's joint may lie outside the mesh's
+/// bounding box.
+pub const FILE_JOINT_MARGIN: Real = 0.25;
+
+/// Why weights could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("--max-influences {0}: must be 1 to {MAX_INFLUENCES}")]
+    MaxInfluences(u32),
+    #[error("--falloff {0}: must be a positive number")]
+    Falloff(Real),
+    #[error(
+        "joint {name} at ({:.4}, {:.4}, {:.4}) is far outside the mesh (more than {FILE_JOINT_MARGIN} of its diagonal beyond the bounding box); is the skeleton in the mesh's coordinates?",
+        position[0], position[1], position[2]
+    )]
+    JointOutside { name: String, position: Vec3 },
+    #[error("vertex {0} cannot reach any weighted joint on the mesh graph")]
+    Unreachable(usize),
+}
+
+fn check(options: &Options) -> Result<(), Error> {
+    if options.max_influences == 0 || options.max_influences > MAX_INFLUENCES {
+        return Err(Error::MaxInfluences(options.max_influences));
+    }
+    if !(options.falloff.is_finite() && options.falloff > 0.0) {
+        return Err(Error::Falloff(options.falloff));
+    }
+    Ok(())
+}
+
+/// Runs stage 4 on a skeleton from `skeletonize`.
+pub fn run(skeleton: Skeleton, options: &Options) -> Result<Rig, Error> {
+    check(options)?;
+    let regions: Vec<&[u32]> = skeleton.joints.iter().map(|j| j.vertices.as_slice()).collect();
+    let (offsets, influences, report) = compute(&skeleton, Some(&regions), options)?;
+    Ok(Rig { skeleton, offsets, influences, params: params(options, None), report })
+}
+
+/// Runs stage 4 with the joints of a skeleton file on a contracted (or, with
+/// [`uncontracted`], a mesh-graph) frame: each joint's region is then the set of vertices
+/// it dominates.
+pub fn with_skeleton_file(
+    contracted: Contracted,
+    joints: &[FileJoint],
+    file: &str,
+    options: &Options,
+) -> Result<Rig, Error> {
+    check(options)?;
+    let norm = contracted.graph.normalization;
+    let bbox = Aabb::of_points(&contracted.graph.welded.positions);
+    let names = unique_names(joints.iter().map(|j| j.name.as_str()));
+    let mut out = Vec::with_capacity(joints.len());
+    for (j, name) in joints.iter().zip(names) {
+        if bbox.dist2_to(norm.to_normalized(j.position)).sqrt() > FILE_JOINT_MARGIN {
+            return Err(Error::JointOutside { name: j.name.clone(), position: j.position });
+        }
+        out.push(Joint {
+            name,
+            position: j.position,
+            parent: j.parent.map(|p| p as u32),
+            vertices: Vec::new(),
+            volume: 0.0,
+        });
+    }
+    let mut skeleton = Skeleton {
+        contracted,
+        joints: out,
+        joint_of_vertex: Vec::new(),
+        report: SkeletonReport::default(),
+    };
+    let (offsets, influences, report) = compute(&skeleton, None, options)?;
+    let n = skeleton.contracted.graph.welded.positions.len();
+    skeleton.joint_of_vertex = (0..n).map(|i| influences[offsets[i] as usize].joint).collect();
+    for (i, &j) in skeleton.joint_of_vertex.iter().enumerate() {
+        skeleton.joints[j as usize].vertices.push(i as u32);
+    }
+    Ok(Rig {
+        skeleton,
+        offsets,
+        influences,
+        params: params(options, Some(file.to_string())),
+        report,
+    })
+}
+
+/// A contracted frame that says contraction was not run (for a mesh-graph frame given
+/// with a skeleton file): contracted positions = welded positions.
+pub fn uncontracted(graph: rig_ir::MeshGraph) -> Contracted {
+    Contracted {
+        positions: graph.welded.positions.clone(),
+        graph,
+        params: rig_ir::ContractParams {
+            w_l0: 0.0,
+            w_h0: 0.0,
+            s_l: 0.0,
+            max_w_l: 0.0,
+            max_w_h: 0.0,
+            target_ratio: 0.0,
+            max_iterations: 0,
+            medial_weight: 0.0,
+            min_step: 0.0,
+            proxy_vertices: 0,
+            by_volume: false,
+        },
+        iterations: Vec::new(),
+        stop: StopReason::Skipped,
+        kept_iterations: Vec::new(),
+    }
+}
+
+fn params(options: &Options, skeleton_file: Option<String>) -> SkinParams {
+    SkinParams {
+        max_influences: options.max_influences,
+        falloff: options.falloff,
+        distance_to: options.distance_to,
+        skeleton_file,
+    }
+}
+
+/// `[A-Za-z_][A-Za-z0-9_]*`, unique (a numeric suffix is added to repeats).
+pub fn unique_names<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for (i, raw) in names.enumerate() {
+        let mut s: String =
+            raw.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+        if s.is_empty() {
+            s = format!("joint_{i}");
+        }
+        if s.starts_with(|c: char| c.is_ascii_digit()) {
+            s.insert(0, '_');
+        }
+        let mut name = s.clone();
+        let mut k = 2;
+        while !seen.insert(name.clone()) {
+            name = format!("{s}_{k}");
+            k += 1;
+        }
+        out.push(name);
+    }
+    out
+}
+
+/// Area-weighted vertex normals (unit length, zero where no triangle).
+fn vertex_normals(p: &[Vec3], tris: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut n = vec![[0.0; 3]; p.len()];
+    for t in tris {
+        let [a, b, c] = t.map(|i| p[i as usize]);
+        let f = cross(sub(b, a), sub(c, a));
+        for &i in t {
+            n[i as usize] = add(n[i as usize], f);
+        }
+    }
+    for v in &mut n {
+        let l = dot(*v, *v).sqrt();
+        if l > 0.0 {
+            *v = scale(*v, 1.0 / l);
+        }
+    }
+    n
+}
+
+/// Seeds `(vertex, distance)` of one joint's multi-source Dijkstra.
+fn seeds_of(
+    k: usize,
+    centre: &[Vec3],
+    children: &[Vec<usize>],
+    positions: &[Vec3],
+    regions: Option<&[&[u32]]>,
+    facing: &dyn Fn(Vec3) -> Option<(u32, Real)>,
+    mode: DistanceTo,
+) -> Vec<(u32, Real)> {
+    // (sample point, the joints whose regions hold candidate vertices)
+    let mut samples: Vec<(Vec3, [usize; 2])> = Vec::new();
+    match mode {
+        DistanceTo::Joints => samples.push((centre[k], [k, k])),
+        DistanceTo::Bones => {
+            for &c in &children[k] {
+                for s in 0..BONE_SAMPLES {
+                    let t = s as Real / (BONE_SAMPLES - 1) as Real;
+                    let p = add(centre[k], scale(sub(centre[c], centre[k]), t));
+                    samples.push((p, [k, c]));
+                }
+            }
+            if children[k].is_empty() && centre.len() == 1 {
+                samples.push((centre[k], [k, k]));
+            }
+        }
+    }
+    let mut seeds: Vec<(u32, Real)> = Vec::with_capacity(samples.len());
+    for (p, owners) in samples {
+        let nearest = match regions {
+            Some(regions) => {
+                let mut best: Option<(u32, Real)> = None;
+                for (o, &owner) in owners.iter().enumerate() {
+                    if o == 1 && owner == owners[0] {
+                        continue;
+                    }
+                    for &v in regions[owner] {
+                        let d = dist2(p, positions[v as usize]);
+                        if best.is_none_or(|(_, bd)| d < bd) {
+                            best = Some((v, d));
+                        }
+                    }
+                }
+                best.map(|(v, d2)| (v, d2.sqrt())).or_else(|| facing(p))
+            }
+            None => facing(p),
+        };
+        if let Some(s) = nearest {
+            seeds.push(s);
+        }
+    }
+    seeds.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    seeds.dedup_by_key(|s| s.0);
+    seeds
+}
+
+/// The per-vertex `S` nearest joints, sorted by (distance, joint).
+struct Nearest {
+    s: usize,
+    d: Vec<Real>,
+    j: Vec<u32>,
+}
+
+impl Nearest {
+    fn new(n: usize, s: usize) -> Nearest {
+        Nearest { s, d: vec![Real::INFINITY; n * s], j: vec![u32::MAX; n * s] }
+    }
+
+    fn insert(&mut self, i: usize, dd: Real, k: u32) {
+        let (d, j) =
+            (&mut self.d[i * self.s..(i + 1) * self.s], &mut self.j[i * self.s..(i + 1) * self.s]);
+        let less = |a: (Real, u32), b: (Real, u32)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);
+        let last = self.s - 1;
+        if !less((dd, k), (d[last], j[last])) {
+            return;
+        }
+        let mut p = last;
+        while p > 0 && less((dd, k), (d[p - 1], j[p - 1])) {
+            d[p] = d[p - 1];
+            j[p] = j[p - 1];
+            p -= 1;
+        }
+        d[p] = dd;
+        j[p] = k;
+    }
+
+    fn merge(&mut self, other: &Nearest) {
+        for i in 0..self.d.len() / self.s {
+            for q in 0..self.s {
+                let (dd, k) = (other.d[i * self.s + q], other.j[i * self.s + q]);
+                if dd.is_finite() {
+                    self.insert(i, dd, k);
+                }
+            }
+        }
+    }
+}
+
+type Weights = (Vec<u32>, Vec<Influence>, SkinReport);
+
+fn compute(
+    skeleton: &Skeleton,
+    regions: Option<&[&[u32]]>,
+    options: &Options,
+) -> Result<Weights, Error> {
+    let graph_frame = &skeleton.contracted.graph;
+    let positions = &graph_frame.welded.positions;
+    let n = positions.len();
+    let norm = graph_frame.normalization;
+    let centre: Vec<Vec3> =
+        skeleton.joints.iter().map(|j| norm.to_normalized(j.position)).collect();
+    let mut children = vec![Vec::new(); centre.len()];
+    for (k, j) in skeleton.joints.iter().enumerate() {
+        if let Some(p) = j.parent {
+            children[p as usize].push(k);
+        }
+    }
+    let graph = Graph::new(positions, &graph_frame.edges);
+    let normals = vertex_normals(positions, &graph_frame.welded.triangles);
+    let tree = KdTree::new(positions);
+    let facing = |p: Vec3| -> Option<(u32, Real)> {
+        tree.nearest_filtered(p, |v| {
+            let v = v as usize;
+            dot(normals[v], sub(positions[v], p)) >= 0.0
+        })
+        .or_else(|| tree.nearest(p))
+        .map(|(v, d2)| (v, d2.sqrt()))
+    };
+    let seeds: Vec<Vec<(u32, Real)>> = (0..centre.len())
+        .map(|k| seeds_of(k, &centre, &children, positions, regions, &facing, options.distance_to))
+        .collect();
+    let work: Vec<usize> = (0..centre.len()).filter(|&k| !seeds[k].is_empty()).collect();
+    let s = options.max_influences as usize;
+
+    let threads = match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |t| t.get()),
+        t => t,
+    }
+    .clamp(1, work.len().max(1));
+    let mut parts: Vec<Nearest> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let (work, seeds, graph) = (&work, &seeds, &graph);
+                scope.spawn(move || {
+                    let mut near = Nearest::new(n, s);
+                    let mut d = vec![0.0; n];
+                    let mut heap = Heap::default();
+                    for &k in work.iter().skip(t).step_by(threads) {
+                        graph.distances(&seeds[k], &mut d, &mut heap);
+                        for (i, &di) in d.iter().enumerate() {
+                            if di.is_finite() {
+                                near.insert(i, di, k as u32);
+                            }
+                        }
+                    }
+                    near
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("skin weight worker panicked")).collect()
+    });
+    let mut near = parts.swap_remove(0);
+    for p in &parts {
+        near.merge(p);
+    }
+    drop(parts);
+
+    let mut offsets = Vec::with_capacity(n + 1);
+    let mut influences = Vec::with_capacity(n * s);
+    let mut report =
+        SkinReport { max_nearest_distance: 0.0, dominant_vertices: vec![0; centre.len()] };
+    offsets.push(0u32);
+    let mut w = Vec::with_capacity(s);
+    for i in 0..n {
+        let (d, j) = (&near.d[i * s..(i + 1) * s], &near.j[i * s..(i + 1) * s]);
+        if !d[0].is_finite() {
+            return Err(Error::Unreachable(i));
+        }
+        report.max_nearest_distance = report.max_nearest_distance.max(d[0]);
+        let d0 = d[0].max(MIN_DISTANCE);
+        // (d0 / d)^p ≤ 1: no overflow when d0 → 0.
+        w.clear();
+        for q in 0..s {
+            if d[q].is_finite() {
+                let x = (d0 / d[q].max(MIN_DISTANCE)).powf(options.falloff);
+                if x > 0.0 {
+                    w.push((j[q], x));
+                }
+            }
+        }
+        let total: Real = w.iter().map(|x| x.1).sum();
+        for &(joint, x) in &w {
+            influences.push(Influence { joint, weight: x / total });
+        }
+        report.dominant_vertices[w[0].0 as usize] += 1;
+        offsets.push(influences.len() as u32);
+    }
+    Ok((offsets, influences, report))
+}
+
+/// Geodesic distance from every welded vertex to joint `k` as `skinweights` measures it
+/// (for tests and inspection).
+pub fn distances_to_joint(skeleton: &Skeleton, k: usize, mode: DistanceTo) -> Vec<Real> {
+    let g = &skeleton.contracted.graph;
+    let positions = &g.welded.positions;
+    let centre: Vec<Vec3> =
+        skeleton.joints.iter().map(|j| g.normalization.to_normalized(j.position)).collect();
+    let mut children = vec![Vec::new(); centre.len()];
+    for (c, j) in skeleton.joints.iter().enumerate() {
+        if let Some(p) = j.parent {
+            children[p as usize].push(c);
+        }
+    }
+    let regions: Vec<&[u32]> = skeleton.joints.iter().map(|j| j.vertices.as_slice()).collect();
+    let nearest = |p: Vec3| {
+        positions
+            .iter()
+            .enumerate()
+            .map(|(v, &q)| (v as u32, dist(p, q)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    let seeds = seeds_of(k, &centre, &children, positions, Some(&regions), &nearest, mode);
+    let mut out = vec![0.0; positions.len()];
+    Graph::new(positions, &g.edges).distances(&seeds, &mut out, &mut Heap::default());
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_keeps_the_s_smallest_in_order() {
+        let mut n = Nearest::new(1, 3);
+        for (d, k) in [(5.0, 0), (1.0, 1), (3.0, 5), (0.5, 3), (3.0, 2), (9.0, 4)] {
+            n.insert(0, d, k);
+        }
+        // Equal distances: the smaller joint index first.
+        assert_eq!(n.d, vec![0.5, 1.0, 3.0]);
+        assert_eq!(n.j, vec![3, 1, 2]);
+    }
+
+    #[test]
+    fn names_are_sanitised_and_unique() {
+        let names = unique_names(["pinky-tip", "pinky tip", "", "3d", "ok_1"].into_iter());
+        assert_eq!(names, ["pinky_tip", "pinky_tip_2", "joint_2", "_3d", "ok_1"]);
+    }
+}

@@ -20,8 +20,12 @@ pub const STAGES: [&str; 5] =
 const USAGE: &str = "usage: cargo xtask <task>
 
 tasks:
-  pipeline [MESH] [-o OUT] [--keep DIR]   run every stage that exists on MESH
-                                          (default: fixtures/cat_lowres.obj)
+  pipeline [MESH] [-o OUT] [--keep DIR]   rig MESH (default: fixtures/cat_lowres.obj)
+                                          into OUT (default: out/<mesh>.dae); --keep
+                                          keeps every frame and a picture of each
+    [--joints N] [--skeleton FILE] [--distance-to joints|bones]
+    [--demo-animation] [--collada-version 1.5.0|1.4.1] [--up-axis x|y|z]
+                                          passed on to the stage they belong to
   bench [--quick]                         criterion benches (skipped with --quick),
                                           then a size-series table of the stage binaries
   golden                                  regenerate the golden outputs the tests compare

@@ -13,24 +13,59 @@ struct Args {
     mesh: PathBuf,
     out: Option<PathBuf>,
     keep: Option<PathBuf>,
+    /// Extra arguments per stage.
+    extra: Vec<(&'static str, String)>,
+}
+
+/// Extra arguments of `stage` in `extra`.
+fn extra_for<'a>(extra: &'a [(&'static str, String)], stage: &str) -> Vec<&'a str> {
+    extra.iter().filter(|(s, _)| *s == stage).map(|(_, a)| a.as_str()).collect()
 }
 
 fn parse(args: &[String]) -> Result<Args, String> {
     let mut mesh = None;
     let mut out = None;
     let mut keep = None;
+    let mut extra = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
+        let mut value = |what: &str| it.next().cloned().ok_or(format!("{a} needs {what}"));
         match a.as_str() {
-            "-o" | "--output" => out = Some(PathBuf::from(it.next().ok_or("-o needs a path")?)),
-            "--keep" => keep = Some(PathBuf::from(it.next().ok_or("--keep needs a directory")?)),
+            "-o" | "--output" => out = Some(PathBuf::from(value("a path")?)),
+            "--keep" => keep = Some(PathBuf::from(value("a directory")?)),
+            "--joints" => {
+                let n = value("a joint count")?;
+                extra.push(("skeletonize", "--joints".to_string()));
+                extra.push(("skeletonize", n));
+            }
+            "--skeleton" => {
+                let f = value("a skeleton file")?;
+                extra.push(("skinweights", "--skeleton".to_string()));
+                extra.push(("skinweights", f));
+            }
+            "--distance-to" => {
+                let m = value("joints or bones")?;
+                extra.push(("skinweights", "--distance-to".to_string()));
+                extra.push(("skinweights", m));
+            }
+            "--demo-animation" => extra.push(("collada-write", a.clone())),
+            "--collada-version" => {
+                let v = value("a COLLADA version")?;
+                extra.push(("collada-write", "--version".to_string()));
+                extra.push(("collada-write", v));
+            }
+            "--up-axis" => {
+                let v = value("x, y or z")?;
+                extra.push(("collada-write", "--up-axis".to_string()));
+                extra.push(("collada-write", v));
+            }
             s if s.starts_with('-') => return Err(format!("unknown option `{s}`")),
             s if mesh.is_none() => mesh = Some(PathBuf::from(s)),
             s => return Err(format!("unexpected argument `{s}`")),
         }
     }
     let mesh = mesh.unwrap_or_else(|| root().join("fixtures/cat_lowres.obj"));
-    Ok(Args { mesh, out, keep })
+    Ok(Args { mesh, out, keep, extra })
 }
 
 /// File extension of what a stage writes.
@@ -71,8 +106,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     eprintln!("xtask: {} on {}", stages.join(" | "), a.mesh.display());
     match &a.keep {
-        Some(dir) => run_kept(&bin, &stages, &a.mesh, &out, dir, &stem)?,
-        None => run_piped(&bin, &stages, &a.mesh, &out)?,
+        Some(dir) => run_kept(&bin, &stages, &a.mesh, &out, dir, &stem, &a.extra)?,
+        None => run_piped(&bin, &stages, &a.mesh, &out, &a.extra)?,
     }
     eprintln!("xtask: wrote {}", out.display());
     if last != "collada-write" {
@@ -92,6 +127,7 @@ fn run_kept(
     out: &Path,
     dir: &Path,
     stem: &str,
+    extra: &[(&'static str, String)],
 ) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut input = mesh.to_path_buf();
@@ -101,6 +137,7 @@ fn run_kept(
             .arg(&input)
             .arg("-o")
             .arg(&target)
+            .args(extra_for(extra, stage))
             .status()
             .map_err(|e| format!("cannot start `{stage}`: {e}"))?;
         if !st.success() {
@@ -111,14 +148,22 @@ fn run_kept(
         }
         if *stage != "collada-write" {
             let png = dir.join(format!("{stem}.{}.png", extension(stage)));
-            let st = Command::new(bin.join("rig-inspect"))
-                .arg(&target)
-                .arg("--png")
-                .arg(&png)
-                .status()
-                .map_err(|e| format!("cannot start rig-inspect: {e}"))?;
-            if !st.success() {
-                return Err(format!("rig-inspect --png failed on {}", target.display()));
+            let mut pictures = vec![(png, Vec::new())];
+            if *stage == "skinweights" {
+                let posed = dir.join(format!("{stem}.rig.posed.png"));
+                pictures.push((posed, vec!["--pose"]));
+            }
+            for (png, args) in pictures {
+                let st = Command::new(bin.join("rig-inspect"))
+                    .arg(&target)
+                    .arg("--png")
+                    .arg(&png)
+                    .args(args)
+                    .status()
+                    .map_err(|e| format!("cannot start rig-inspect: {e}"))?;
+                if !st.success() {
+                    return Err(format!("rig-inspect --png failed on {}", target.display()));
+                }
             }
         }
         input = target;
@@ -127,11 +172,18 @@ fn run_kept(
     Ok(())
 }
 
-fn run_piped(bin: &Path, stages: &[&str], mesh: &Path, out: &Path) -> Result<(), String> {
+fn run_piped(
+    bin: &Path,
+    stages: &[&str],
+    mesh: &Path,
+    out: &Path,
+    extra: &[(&'static str, String)],
+) -> Result<(), String> {
     let mut children: Vec<(&str, Child)> = Vec::new();
     let mut prev: Option<std::process::ChildStdout> = None;
     for (i, stage) in stages.iter().enumerate() {
         let mut cmd = Command::new(bin.join(stage));
+        cmd.args(extra_for(extra, stage));
         match prev.take() {
             None => {
                 cmd.arg(mesh);

@@ -1,0 +1,150 @@
+//! The `skinweights` binary: frames in and out, and its errors.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use test_data::fixture;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skinweights-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs skinweights on `input` (stdin) with `-o dir/out.rig`; returns (code, stderr, out exists).
+fn run(dir: &Path, input: &[u8], args: &[&str]) -> (Option<i32>, String, bool) {
+    let out = dir.join("out.rig");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skinweights"))
+        .args(args)
+        .arg("-o")
+        .arg(&out)
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let _ = child.stdin.take().unwrap().write_all(input);
+    let o = child.wait_with_output().unwrap();
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
+}
+
+fn graph_of(name: &str) -> rig_ir::MeshGraph {
+    let m = mesh_io::load_path(&fixture(name), None).unwrap();
+    mesh_graph::run(m, &Default::default()).unwrap()
+}
+
+fn skeleton_frame(name: &str) -> Vec<u8> {
+    let c = contract::run(graph_of(name), &Default::default()).unwrap();
+    rig_ir::encode_frame(&skeletonize::run(c, &Default::default()).unwrap()).unwrap()
+}
+
+#[test]
+fn weights_a_skeleton_frame() {
+    let d = tmp("ok");
+    let (code, err, exists) = run(&d, &skeleton_frame("bob_small.ply"), &[]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(exists && err.contains("influences"), "{err}");
+    let rig: rig_ir::Rig =
+        rig_ir::decode_payload(&std::fs::read(d.join("out.rig")).unwrap()).unwrap();
+    assert_eq!(rig.offsets.len(), 251);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn wrong_kind_and_bad_options_are_refused_without_output() {
+    let d = tmp("bad");
+    let graph = rig_ir::encode_frame(&graph_of("bob_small.ply")).unwrap();
+    let (code, err, exists) = run(&d, &graph, &["-q"]);
+    assert_eq!(code, Some(1));
+    assert_eq!(
+        err.trim(),
+        "skinweights: error: <stdin>: expected a skeleton frame, got a mesh-graph frame from `mesh-graph`"
+    );
+    assert!(!exists);
+    let skel = skeleton_frame("bob_small.ply");
+    for (args, want) in [
+        (&["--max-influences", "0"][..], "--max-influences 0: must be 1 to 16"),
+        (&["--max-influences", "17"][..], "--max-influences 17: must be 1 to 16"),
+        (&["--falloff", "0"][..], "--falloff 0: must be a positive number"),
+        (&["--falloff", "nan"][..], "--falloff NaN: must be a positive number"),
+    ] {
+        let (code, err, exists) = run(&d, &skel, args);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(err.trim().ends_with(want) && err.lines().count() == 1, "{args:?}: {err}");
+        assert!(!exists);
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn bad_skeleton_files_are_refused_with_their_name() {
+    let d = tmp("file");
+    let graph = rig_ir::encode_frame(&graph_of("hand_lowres.obj")).unwrap();
+    let cases = [
+        ("empty.json", r#"{"joints": []}"#, "the skeleton has no joints"),
+        ("nojoints.json", r#"{"bones": []}"#, "no \"joints\" array"),
+        (
+            "broken.json",
+            r#"{"joints": [{"name": "a", "position": [0, 0]}]}"#,
+            "\"position\" is not three finite numbers",
+        ),
+        (
+            "tworoots.json",
+            r#"{"joints": [{"name": "a", "position": [0, 0, 0]}, {"name": "b", "position": [0, 0, 0]}]}"#,
+            "2 roots (a, b)",
+        ),
+        (
+            "far.json",
+            r#"{"joints": [{"name": "hip", "position": [0, 0, 0]}, {"name": "moon", "parent": 0, "position": [0, 300000, 0]}]}"#,
+            "joint moon at (0.0000, 300000.0000, 0.0000) is far outside the mesh",
+        ),
+        (
+            "nodes.dae",
+            "<COLLADA><library_visual_scenes><visual_scene/></library_visual_scenes></COLLADA>",
+            "no node of type=\"JOINT\"",
+        ),
+        ("garbage.dae", "<COLLADA><oops></COLLADA>", "not valid XML"),
+        ("skel.txt", "whatever", "unknown skeleton format"),
+    ];
+    for (file, text, want) in cases {
+        let p = d.join(file);
+        std::fs::write(&p, text).unwrap();
+        let (code, err, exists) = run(&d, &graph, &["-q", "--skeleton", p.to_str().unwrap()]);
+        assert_eq!(code, Some(1), "{file}: {err}");
+        assert!(
+            err.contains(file) && err.contains(want) && err.lines().count() == 1,
+            "{file}: {err}"
+        );
+        assert!(!exists, "{file}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_skeleton_file_works_on_a_mesh_graph_frame() {
+    let d = tmp("byo");
+    // Hand from wrist to middle fingertip, roughly (hand_lowres is about 0.2 units long).
+    let g = graph_of("hand_lowres.obj");
+    let b = rig_geom::Aabb::of_points(&g.source.positions);
+    let (lo, hi) = (b.min, b.max);
+    let mid = |t: f64| [0.5 * (lo[0] + hi[0]), lo[1] + t * (hi[1] - lo[1]), 0.5 * (lo[2] + hi[2])];
+    let json = format!(
+        r#"{{"joints": [{{"name": "wrist", "position": {:?}}}, {{"name": "palm", "parent": 0, "position": {:?}}}, {{"name": "tip", "parent": 1, "position": {:?}}}]}}"#,
+        mid(0.1),
+        mid(0.5),
+        mid(0.9)
+    );
+    let p = d.join("hand.json");
+    std::fs::write(&p, json).unwrap();
+    let frame = rig_ir::encode_frame(&g).unwrap();
+    let (code, err, exists) = run(&d, &frame, &["--skeleton", p.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(exists);
+    let rig: rig_ir::Rig =
+        rig_ir::decode_payload(&std::fs::read(d.join("out.rig")).unwrap()).unwrap();
+    let names: Vec<&str> = rig.skeleton.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["wrist", "palm", "tip"]);
+    assert_eq!(rig.skeleton.contracted.stop, rig_ir::StopReason::Skipped);
+    std::fs::remove_dir_all(&d).unwrap();
+}

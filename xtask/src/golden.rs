@@ -1,4 +1,5 @@
-//! `cargo xtask golden`: regenerates the golden outputs that tests compare byte for byte.
+//! `cargo xtask golden`: regenerates the golden outputs that tests compare byte for byte
+//! (rig-inspect's picture of bob_small's graph, collada-write's document of spot_control_mesh).
 //! Look at the result (and `git diff --stat`) before committing it.
 
 use std::process::Command;
@@ -9,7 +10,14 @@ pub fn run(args: &[String]) -> Result<(), String> {
     if let Some(a) = args.first() {
         return Err(format!("unexpected argument `{a}`"));
     }
-    let bin = build_release(&["mesh-graph", "rig-inspect"])?;
+    let bin = build_release(&[
+        "mesh-graph",
+        "contract",
+        "skeletonize",
+        "skinweights",
+        "collada-write",
+        "rig-inspect",
+    ])?;
     let tmp = std::env::temp_dir().join(format!("meshrig-golden-{}.graph", std::process::id()));
     let st = Command::new(bin.join("mesh-graph"))
         .arg(root().join("fixtures/bob_small.ply"))
@@ -33,6 +41,32 @@ pub fn run(args: &[String]) -> Result<(), String> {
     if !st.success() {
         return Err("rig-inspect --png failed".into());
     }
+    eprintln!("xtask: wrote {}", golden.display());
+    golden_dae(&bin)
+}
+
+/// `crates/collada-write/tests/golden/spot_control_mesh.dae`: the whole pipeline on the
+/// smallest fixture, with the demo animation and the default (fixed) date.
+fn golden_dae(bin: &std::path::Path) -> Result<(), String> {
+    let golden = root().join("crates/collada-write/tests/golden/spot_control_mesh.dae");
+    let mut input = root().join("fixtures/spot_control_mesh.obj");
+    let tmp = std::env::temp_dir().join(format!("meshrig-golden-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
+    for stage in ["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"] {
+        let out = if stage == "collada-write" { golden.clone() } else { tmp.join(stage) };
+        let mut cmd = Command::new(bin.join(stage));
+        cmd.arg(&input).arg("-q").arg("-o").arg(&out).env_remove("SOURCE_DATE_EPOCH");
+        if stage == "collada-write" {
+            cmd.arg("--demo-animation");
+        }
+        let st = cmd.status().map_err(|e| e.to_string())?;
+        if !st.success() {
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Err(format!("{stage} failed"));
+        }
+        input = out;
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
     eprintln!("xtask: wrote {}", golden.display());
     Ok(())
 }

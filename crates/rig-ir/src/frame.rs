@@ -229,6 +229,13 @@ pub fn decode_frame(bytes: &[u8]) -> Result<Frame, FrameError> {
 /// Encodes a payload with its header. Validates first: a writer only emits valid frames.
 pub fn encode_frame<T: Payload>(value: &T) -> Result<Vec<u8>, FrameError> {
     value.validate().map_err(|source| FrameError::Invalid { kind: T::KIND, source })?;
+    encode_unvalidated(value)
+}
+
+/// Encodes without validating: only for tests that hand-craft broken frames to check that
+/// readers refuse them.
+#[doc(hidden)]
+pub fn encode_unvalidated<T: Payload>(value: &T) -> Result<Vec<u8>, FrameError> {
     let mut out = Vec::with_capacity(1 << 16);
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());

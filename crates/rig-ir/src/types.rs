@@ -275,7 +275,7 @@ pub struct Skeleton {
 pub enum DistanceTo {
     /// The joint's point (Madaras eq. 3).
     Joints,
-    /// The bone segments from the joint to its children (a leaf drives no bone).
+    /// The bone segments from the joint to its children (see `skinweights` for leaves).
     Bones,
 }
 

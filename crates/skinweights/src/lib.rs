@@ -12,8 +12,9 @@
 //!
 //! [`DistanceTo::Bones`] measures the distance to the bone segments a joint drives (from
 //! the joint to each child) instead of to its point: a multi-source Dijkstra seeded at the
-//! vertices nearest to points sampled along those bones. A leaf drives no bone and gets no
-//! weight (unless it is the only joint).
+//! vertices nearest to points sampled along those bones. A leaf drives no bone: a leaf of
+//! our own skeleton (which stands for the region of a limb tip) is measured to its point,
+//! a leaf of a skeleton file (an end marker, like `*_tip`) gets no weight.
 //!
 //! A skeleton from a file ([`with_skeleton_file`]) has no vertex regions; there the
 //! nearest vertex is the nearest one whose normal faces away from the point (the point is
@@ -243,7 +244,9 @@ fn seeds_of(
                     samples.push((p, [k, c]));
                 }
             }
-            if children[k].is_empty() && centre.len() == 1 {
+            // A leaf of our own skeleton stands for a limb tip's region and keeps its
+            // point; a leaf of a skeleton file is an end marker and drives nothing.
+            if children[k].is_empty() && (regions.is_some() || centre.len() == 1) {
                 samples.push((centre[k], [k, k]));
             }
         }

@@ -22,7 +22,7 @@ enum Up {
 ///
 /// Example: mesh-graph cat.obj | contract | skeletonize | skinweights | collada-write -o cat.dae
 #[derive(Debug, Parser)]
-#[command(name = "collada-write", disable_version_flag = true)]
+#[command(name = "collada-write", version, disable_version_flag = true)]
 struct Cli {
     #[command(flatten)]
     io: IoArgs,

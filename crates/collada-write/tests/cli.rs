@@ -1,0 +1,135 @@
+//! The `collada-write` binary: rig frames in, documents out, and its errors.
+
+mod common;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use test_data::fixture;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("collada-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs collada-write on `input` (stdin) with `-o dir/out.dae`; (code, stderr, out exists).
+fn run(dir: &Path, input: &[u8], args: &[&str]) -> (Option<i32>, String, bool) {
+    let out = dir.join("out.dae");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_collada-write"))
+        .args(args)
+        .arg("-o")
+        .arg(&out)
+        .env_remove("SOURCE_DATE_EPOCH")
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let _ = child.stdin.take().unwrap().write_all(input);
+    let o = child.wait_with_output().unwrap();
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
+}
+
+fn left_over(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into())
+        .collect()
+}
+
+#[test]
+fn writes_a_document_with_the_asked_version_and_date() {
+    let d = tmp("ok");
+    let rig = rig_ir::encode_frame(&common::rig_of(&fixture("bob_small.ply"))).unwrap();
+    let (code, err, exists) = run(
+        &d,
+        &rig,
+        &["--version", "1.4.1", "--created", "2026-12-13T10:00:00Z", "--up-axis", "z"],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(exists);
+    let text = std::fs::read_to_string(d.join("out.dae")).unwrap();
+    assert!(text.contains(r#"version="1.4.1""#));
+    assert!(text.contains("<created>2026-12-13T10:00:00Z</created>"));
+    assert!(text.contains("<up_axis>Z_UP</up_axis>"));
+    // Default date: fixed, so the same input gives the same bytes.
+    let (code, err, _) = run(&d, &rig, &["-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    let a = std::fs::read(d.join("out.dae")).unwrap();
+    let (code, _, _) = run(&d, &rig, &["-q"]);
+    assert_eq!(code, Some(0));
+    assert_eq!(a, std::fs::read(d.join("out.dae")).unwrap());
+    assert!(String::from_utf8(a).unwrap().contains("<created>1970-01-01T00:00:00Z</created>"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Hand-crafted broken rig frames: weights that do not sum to 1, an out-of-range joint,
+/// too many influences, a NaN weight. Each is one clear line; no file is left behind.
+#[test]
+fn inconsistent_rig_frames_are_refused_without_output() {
+    let d = tmp("bad");
+    let good = common::rig_of(&fixture("bob_small.ply"));
+    type Breaker = fn(&mut rig_ir::Rig);
+    let cases: [(&str, Breaker); 5] = [
+        ("weights sum to", |r| r.influences[0].weight *= 0.5),
+        ("joint 99 out of range", |r| r.influences[3].joint = 99),
+        ("weight NaN is not in (0, 1]", |r| r.influences[1].weight = f64::NAN),
+        ("influences (allowed 1 to 2)", |r| r.params.max_influences = 2),
+        ("weight offsets do not span", |r| {
+            r.offsets.pop();
+            r.offsets.push(0);
+        }),
+    ];
+    for (want, breaker) in cases {
+        let mut rig = good.clone();
+        breaker(&mut rig);
+        let bytes = rig_ir::encode_unvalidated(&rig).unwrap();
+        let (code, err, exists) = run(&d, &bytes, &["-q"]);
+        assert_eq!(code, Some(1), "{want}: {err}");
+        assert!(err.contains("rig frame is invalid") && err.contains(want), "{want}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(!exists, "{want}");
+        assert!(left_over(&d).is_empty(), "{:?}", left_over(&d));
+    }
+    // Wrong kind, bad options.
+    let skel = rig_ir::encode_frame(&good.skeleton).unwrap();
+    let (code, err, exists) = run(&d, &skel, &["-q"]);
+    assert_eq!(code, Some(1));
+    assert!(err.contains("expected a rig frame, got a skeleton frame from `skeletonize`"), "{err}");
+    assert!(!exists);
+    let rig = rig_ir::encode_frame(&good).unwrap();
+    for (args, want) in [
+        (&["--version", "2.0"][..], "unknown COLLADA version `2.0`"),
+        (&["--created", "yesterday"][..], "is not a date-time"),
+        (&["--unit-meter", "0"][..], "--unit-meter 0: must be a positive number"),
+    ] {
+        let (code, err, exists) = run(&d, &rig, args);
+        assert!(code == Some(1) || code == Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!exists);
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// The golden document of the smallest fixture (quads, n-gons and UV seams), full
+/// pipeline, fixed date. Regenerate with `cargo xtask golden` and look at the diff.
+#[test]
+fn golden_document_of_spot_control_mesh() {
+    let rig = common::rig_of(&fixture("spot_control_mesh.obj"));
+    let opts = collada_write::Options { demo_animation: true, ..Default::default() };
+    let got = String::from_utf8(common::dae_of(&rig, &opts)).unwrap();
+    let path = test_data::root().join("crates/collada-write/tests/golden/spot_control_mesh.dae");
+    let want = std::fs::read_to_string(&path).unwrap_or_default();
+    if got != want {
+        let line = got.lines().zip(want.lines()).position(|(a, b)| a != b).unwrap_or(0);
+        panic!(
+            "{} differs from the pipeline's output at line {} (run `cargo xtask golden` if the change is intended)\n  got:  {}\n  want: {}",
+            path.display(),
+            line + 1,
+            got.lines().nth(line).unwrap_or("").chars().take(200).collect::<String>(),
+            want.lines().nth(line).unwrap_or("").chars().take(200).collect::<String>()
+        );
+    }
+}

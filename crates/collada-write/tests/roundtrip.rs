@@ -1,0 +1,111 @@
+//! What the document says, read back with roxmltree, equals the rig frame.
+
+mod common;
+
+use common::{dae_of, read_back, rig_of};
+use test_data::fixture;
+
+/// Mesh, joints (bind and scene pose), hierarchy and weights survive the round trip, on a
+/// mesh with UV seams and quads, an open one, and one whose file splits vertices.
+#[test]
+fn skeleton_weights_and_mesh_read_back_equal_the_rig() {
+    for name in ["spot_control_mesh.obj", "hand_lowres.obj", "webxr_hand_left_bind.obj"] {
+        let rig = rig_of(&fixture(name));
+        let text = String::from_utf8(dae_of(&rig, &Default::default())).unwrap();
+        let back = read_back(&text);
+        let src = &rig.skeleton.contracted.graph.source;
+        assert_eq!(back.positions, src.positions, "{name}: positions are the user's, unchanged");
+        assert_eq!(back.triangles, src.triangles, "{name}");
+        let joints = &rig.skeleton.joints;
+        assert_eq!(back.joint_names.len(), joints.len(), "{name}");
+        for (k, j) in joints.iter().enumerate() {
+            assert_eq!(back.joint_names[k], j.name, "{name}");
+            let scale = 1.0 + j.position.iter().map(|c| c.abs()).fold(0.0, f64::max);
+            for d in 0..3 {
+                assert!(
+                    (back.bind_positions[k][d] - j.position[d]).abs() <= 1e-12 * scale,
+                    "{name}: joint {k} bind"
+                );
+                assert!(
+                    (back.scene_positions[k][d] - j.position[d]).abs() <= 1e-12 * scale,
+                    "{name}: joint {k} scene pose = bind pose"
+                );
+            }
+            assert_eq!(back.parents[k], j.parent.map(|p| p as usize), "{name}: joint {k}");
+        }
+        let of_source = &rig.skeleton.contracted.graph.welded.vertex_of_source;
+        assert_eq!(back.weights.len(), src.positions.len(), "{name}: one weight list per position");
+        for (i, w) in back.weights.iter().enumerate() {
+            let want = rig.influences_of(of_source[i] as usize);
+            assert_eq!(w.len(), want.len(), "{name}: position {i}");
+            for (got, x) in w.iter().zip(want) {
+                assert_eq!(got.0, x.joint as usize, "{name}: position {i}");
+                assert_eq!(got.1, x.weight, "{name}: position {i} (shortest round-trip digits)");
+            }
+        }
+        assert_eq!(back.animations, 0);
+    }
+}
+
+#[test]
+fn demo_animation_animates_every_inner_joint_and_versions_differ_only_in_the_header() {
+    let rig = rig_of(&fixture("hand_lowres.obj"));
+    let opts = collada_write::Options { demo_animation: true, ..Default::default() };
+    let v15 = String::from_utf8(dae_of(&rig, &opts)).unwrap();
+    let inner = rig
+        .skeleton
+        .joints
+        .iter()
+        .enumerate()
+        .filter(|(k, j)| {
+            j.parent.is_some() && rig.skeleton.joints.iter().any(|c| c.parent == Some(*k as u32))
+        })
+        .count();
+    assert!(inner > 0);
+    assert_eq!(read_back(&v15).animations, inner);
+    let v141 = String::from_utf8(dae_of(
+        &rig,
+        &collada_write::Options { version: collada_write::Version::V1_4_1, ..opts },
+    ))
+    .unwrap();
+    assert!(v15.contains(r#"xmlns="http://www.collada.org/2008/03/COLLADASchema" version="1.5.0""#));
+    assert!(
+        v141.contains(r#"xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1""#)
+    );
+    let strip = |s: &str| {
+        s.replace("2008/03", "").replace("2005/11", "").replace("1.5.0", "").replace("1.4.1", "")
+    };
+    assert_eq!(strip(&v15), strip(&v141));
+}
+
+#[test]
+fn the_same_rig_gives_the_same_bytes() {
+    let rig = rig_of(&fixture("bob_small.ply"));
+    let opts = collada_write::Options { demo_animation: true, ..Default::default() };
+    assert_eq!(dae_of(&rig, &opts), dae_of(&rig, &opts));
+}
+
+/// Names that are not NCNames (a skeleton file's "left hand:01") are sanitised, and ids
+/// stay unique even when a joint is named like the mesh.
+#[test]
+fn names_are_sanitised_and_unique() {
+    let mut rig = rig_of(&fixture("bob_small.ply"));
+    rig.skeleton.contracted.graph.source.name = "bob small".into();
+    rig.skeleton.joints[0].name = "bob_small".into();
+    rig.skeleton.joints[1].name = "left hand:01".into();
+    let text = String::from_utf8(dae_of(&rig, &Default::default())).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let mut ids: Vec<&str> = doc.descendants().filter_map(|n| n.attribute("id")).collect();
+    let n = ids.len();
+    ids.sort_unstable();
+    ids.dedup();
+    assert_eq!(ids.len(), n, "ids are unique");
+    let ncname = |s: &str| {
+        s.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+            && s.chars().all(|c| c.is_ascii_alphanumeric() || "_.-".contains(c))
+    };
+    assert!(ids.iter().all(|i| ncname(i)), "{ids:?}");
+    let back = read_back(&text);
+    assert_eq!(back.joint_names[0], "bob_small");
+    assert_eq!(back.joint_names[1], "left_hand_01");
+}

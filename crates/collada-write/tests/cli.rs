@@ -2,34 +2,22 @@
 
 mod common;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
 use test_data::fixture;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("collada-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    test_data::scratch_dir("collada-cli", name)
 }
 
-/// Runs collada-write on `input` (stdin) with `-o dir/out.dae`; (code, stderr, out exists).
 fn run(dir: &Path, input: &[u8], args: &[&str]) -> (Option<i32>, String, bool) {
-    let out = dir.join("out.dae");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_collada-write"))
-        .args(args)
-        .arg("-o")
-        .arg(&out)
-        .env_remove("SOURCE_DATE_EPOCH")
-        .stdin(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let _ = child.stdin.take().unwrap().write_all(input);
-    let o = child.wait_with_output().unwrap();
-    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
+    let r = test_data::run_stage(
+        env!("CARGO_BIN_EXE_collada-write"),
+        input,
+        args,
+        &dir.join("out.dae"),
+    );
+    (r.code, r.stderr, r.wrote)
 }
 
 fn left_over(dir: &Path) -> Vec<String> {

@@ -1,16 +1,11 @@
 //! The `contract` binary: frames in and out, and its errors.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
 use test_data::fixture;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("contract-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    test_data::scratch_dir("contract-cli", name)
 }
 
 fn graph_frame(obj: &str) -> Vec<u8> {
@@ -18,21 +13,9 @@ fn graph_frame(obj: &str) -> Vec<u8> {
     rig_ir::encode_frame(&mesh_graph::run(m, &Default::default()).unwrap()).unwrap()
 }
 
-/// Runs contract on `input` (stdin) with `-o dir/out.bin`; returns (code, stderr, out exists).
 fn run(dir: &Path, input: &[u8], args: &[&str]) -> (Option<i32>, String, bool) {
-    let out = dir.join("out.bin");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_contract"))
-        .args(args)
-        .arg("-o")
-        .arg(&out)
-        .stdin(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // A usage error exits before reading stdin: a broken pipe here is expected then.
-    let _ = child.stdin.take().unwrap().write_all(input);
-    let o = child.wait_with_output().unwrap();
-    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
+    let r = test_data::run_stage(env!("CARGO_BIN_EXE_contract"), input, args, &dir.join("out.bin"));
+    (r.code, r.stderr, r.wrote)
 }
 
 #[test]

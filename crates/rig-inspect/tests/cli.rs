@@ -37,10 +37,7 @@ fn graph_file(dir: &Path, fixture_name: &str) -> PathBuf {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rig-inspect-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    test_data::scratch_dir("rig-inspect", name)
 }
 
 #[test]
@@ -222,5 +219,95 @@ fn png_errors_are_clear() {
     let o = inspect().arg(&g).arg("--png").arg(&out).args(["--view", "below"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown view `below`"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// mesh-graph | contract | skeletonize | skinweights, written to `dir/r.rig`.
+fn rig_file(dir: &Path, fixture_name: &str) -> PathBuf {
+    let mut input = fixture(fixture_name);
+    for stage in ["mesh-graph", "contract", "skeletonize", "skinweights"] {
+        let out = dir.join(format!("{stage}.out"));
+        let st = Command::new(stage_bin(stage))
+            .arg(&input)
+            .arg("-q")
+            .arg("-o")
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(st.success(), "{stage} failed on {fixture_name}");
+        input = out;
+    }
+    input
+}
+
+#[test]
+fn rig_frames_summarise_weights_and_export_pictures_and_colours() {
+    let d = tmp("rig");
+    let rig = rig_file(&d, "hand_lowres.obj");
+    let out = inspect().arg(&rig).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("skin: up to 4 influences, distance to bones"), "{text}");
+    assert!(text.contains("weights: 810 vertices"), "{text}");
+    assert!(text.contains("dominant") && text.contains("weight sum"), "{text}");
+    // Heat map of one joint as OBJ vertex colours: 810 coloured vertices.
+    let obj = d.join("w.obj");
+    let st = inspect().arg(&rig).args(["--joint", "root", "--obj"]).arg(&obj).status().unwrap();
+    assert!(st.success());
+    let obj_text = std::fs::read_to_string(&obj).unwrap();
+    let coloured = obj_text.lines().filter(|l| l.starts_with("v ") && l.split(' ').count() == 7);
+    assert_eq!(coloured.count(), 810);
+    // Posed and unposed pictures differ (posing moves vertices), and both are deterministic.
+    let png = |args: &[&str], name: &str| {
+        let p = d.join(name);
+        let st = inspect()
+            .arg(&rig)
+            .arg("--png")
+            .arg(&p)
+            .args(["--size", "128"])
+            .args(args)
+            .status()
+            .unwrap();
+        assert!(st.success(), "{args:?}");
+        std::fs::read(p).unwrap()
+    };
+    let rest = png(&[], "rest.png");
+    let posed = png(&["--pose", "40"], "posed.png");
+    assert_ne!(rest, posed);
+    assert_eq!(posed, png(&["--pose", "40"], "posed2.png"));
+    assert_ne!(rest, png(&["--joint", "joint_1"], "heat.png"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn rig_option_errors_are_clear() {
+    let d = tmp("rig-err");
+    let rig = rig_file(&d, "bob_small.ply");
+    let graph = graph_file(&d, "bob_small.ply");
+    let cases: [(&PathBuf, &[&str], &str); 4] = [
+        (
+            &rig,
+            &["--joint", "elbow", "--obj", "-"],
+            "--joint elbow: no joint has that name (this rig has",
+        ),
+        (
+            &graph,
+            &["--joint", "root", "--obj", "-"],
+            "--joint and --pose need a rig frame, this is a mesh-graph frame",
+        ),
+        (&graph, &["--pose", "--png", "x.png"], "--joint and --pose need a rig frame"),
+        (
+            &rig,
+            &["--pose", "400", "--png", "x.png"],
+            "--pose 400: give an angle from -180 to 180 degrees",
+        ),
+    ];
+    for (input, args, want) in cases {
+        let out = inspect().arg(input).args(args).current_dir(&d).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(want) && err.lines().count() == 1, "{args:?}: {err}");
+    }
+    assert!(!d.join("x.png").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -1,32 +1,17 @@
 //! The `skinweights` binary: frames in and out, and its errors.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
 use test_data::fixture;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skinweights-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    test_data::scratch_dir("skinweights-cli", name)
 }
 
-/// Runs skinweights on `input` (stdin) with `-o dir/out.rig`; returns (code, stderr, out exists).
 fn run(dir: &Path, input: &[u8], args: &[&str]) -> (Option<i32>, String, bool) {
-    let out = dir.join("out.rig");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_skinweights"))
-        .args(args)
-        .arg("-o")
-        .arg(&out)
-        .stdin(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let _ = child.stdin.take().unwrap().write_all(input);
-    let o = child.wait_with_output().unwrap();
-    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
+    let r =
+        test_data::run_stage(env!("CARGO_BIN_EXE_skinweights"), input, args, &dir.join("out.rig"));
+    (r.code, r.stderr, r.wrote)
 }
 
 fn graph_of(name: &str) -> rig_ir::MeshGraph {

@@ -63,3 +63,42 @@ pub fn dev_meshes() -> Vec<PathBuf> {
     v.sort();
     v
 }
+
+/// A fresh, empty scratch directory `$TMPDIR/{tool}-{pid}-{name}`.
+pub fn scratch_dir(tool: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("{tool}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// What a stage binary did: exit code, stderr, and whether its `-o` file exists.
+#[derive(Debug)]
+pub struct StageRun {
+    pub code: Option<i32>,
+    pub stderr: String,
+    pub wrote: bool,
+}
+
+/// Runs stage binary `bin` with `args`, `input` on stdin and `-o out`. A usage error exits
+/// before reading stdin, so a broken pipe while feeding it is ignored.
+pub fn run_stage(bin: &str, input: &[u8], args: &[&str], out: &Path) -> StageRun {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(bin)
+        .args(args)
+        .arg("-o")
+        .arg(out)
+        .env_remove("SOURCE_DATE_EPOCH")
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let _ = child.stdin.take().unwrap().write_all(input);
+    let o = child.wait_with_output().unwrap();
+    StageRun {
+        code: o.status.code(),
+        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+        wrote: out.exists(),
+    }
+}

@@ -5,7 +5,8 @@
 //! 2. half-edge collapses by shape + sampling cost until no face is left ([`collapse`],
 //!    Au et al. 2008 section 4); every node keeps the welded vertices collapsed into it;
 //! 3. embedding: each node moves to the centroid of its vertices' *original* positions
-//!    (the fallback of Au et al.'s refinement);
+//!    (the fallback of Au et al.'s refinement); on a closed mesh a centroid outside the
+//!    surface is replaced by the centroid of the contracted positions (inside);
 //! 4. each node's region volume is estimated as Σ (vertex area × distance to the node) / 3;
 //!    the largest is the root;
 //! 5. a maximum spanning tree over curve edges weighted by the smaller region cuts loops
@@ -17,14 +18,17 @@
 //!    leaf closer to its parent than `spur_ratio` × the parent's region radius is merged
 //!    into the parent.
 //!
-//! Not yet: `--joints N`, Au et al.'s boundary-ring embedding.
+//! `--joints N` merges the shortest bones (child into parent) down to N; above the curve
+//! skeleton's size it splits the longest bones at their middle instead.
+//!
+//! Not yet: Au et al.'s boundary-ring embedding.
 
 mod collapse;
 
 use std::collections::VecDeque;
 
 use petgraph::unionfind::UnionFind;
-use rig_geom::{dist, Real, Vec3};
+use rig_geom::{dist, InsideTester, Real, Vec3};
 use rig_ir::{Contracted, Joint, Skeleton, SkeletonReport};
 
 /// Options of the `skeletonize` stage; see `skeletonize --help`.
@@ -66,7 +70,7 @@ impl Default for Options {
 pub enum Error {
     #[error("option {name} = {value} is invalid: {why}")]
     BadOption { name: &'static str, value: Real, why: &'static str },
-    #[error("--joints {asked}: the curve skeleton of this mesh has {available} nodes, so 1 to {available} joints are possible")]
+    #[error("--joints {asked}: this mesh has {available} welded vertices, so 1 to {available} joints are possible")]
     JointCount { asked: usize, available: usize },
 }
 
@@ -126,8 +130,31 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
 
     // 3. Embedding on the original surface; 4. region volumes.
     let area = vertex_areas(orig, tris);
-    let centre: Vec<Vec3> =
+    let mut centre: Vec<Vec3> =
         curve.members.iter().map(|ms| centroid(ms.iter().map(|&v| orig[v as usize]))).collect();
+    // The centroid of a curved surface patch (an ear, a bent paw) can fall outside a closed
+    // mesh: such a joint moves to the centroid of its vertices' contracted positions, which
+    // medial attraction keeps inside, or else to the inside contracted vertex nearest to it.
+    let mut moved_inside = 0u64;
+    if contracted.params.by_volume {
+        let inside = InsideTester::new(orig, tris);
+        for (c, ms) in centre.iter_mut().zip(&curve.members) {
+            if inside.contains(*c) {
+                continue;
+            }
+            let inner = centroid(ms.iter().map(|&v| cpos[v as usize]));
+            let fallback = || {
+                ms.iter()
+                    .map(|&v| cpos[v as usize])
+                    .filter(|&q| inside.contains(q))
+                    .min_by(|a, b| dist(*a, *c).total_cmp(&dist(*b, *c)))
+            };
+            if let Some(q) = Some(inner).filter(|&q| inside.contains(q)).or_else(fallback) {
+                *c = q;
+                moved_inside += 1;
+            }
+        }
+    }
     let volume: Vec<Real> = curve
         .members
         .iter()
@@ -189,11 +216,11 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     let mut removed = vec![false; m];
     let mut merged_nodes = 0u64;
     if let Some(target) = options.joints {
-        if target == 0 || target > m {
-            return Err(Error::JointCount { asked: target, available: m });
+        if target == 0 || target > n {
+            return Err(Error::JointCount { asked: target, available: n });
         }
         merged_nodes =
-            merge_to_count(&mut members, &mut parent_node, &mut removed, &centre, target);
+            merge_to_count(&mut members, &mut parent_node, &mut removed, &centre, target.min(m));
     } else if !options.keep_curve_skeleton {
         merged_nodes =
             simplify(&mut members, &mut parent_node, &mut removed, &centre, orig, &order, options);
@@ -227,6 +254,12 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         });
         vols.push(volume[au]);
     }
+    if let Some(target) = options.joints {
+        if target > joints.len() {
+            let user: Vec<Vec3> = orig.iter().map(|&p| g.normalization.to_user(p)).collect();
+            (joints, vols) = split_to_count(joints, vols, &user, target);
+        }
+    }
     let mut joint_of_vertex = vec![0u32; n];
     for (j, joint) in joints.iter_mut().enumerate() {
         joint.name = if j == 0 { "root".to_string() } else { format!("joint_{j}") };
@@ -242,9 +275,95 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         half_edge_collapses: curve.collapses,
         curve_nodes: m as u64,
         merged_nodes,
+        moved_inside,
         loops_cut,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+/// More joints than the curve skeleton has: splits the longest bone at its middle until
+/// there are `target` joints. The new joint takes, from the two ends' regions, the vertices
+/// whose projection on the bone falls on its side of the quarter points; joints are then
+/// renumbered breadth first (parents before children).
+fn split_to_count(
+    mut joints: Vec<Joint>,
+    mut vols: Vec<Real>,
+    user: &[Vec3],
+    target: usize,
+) -> (Vec<Joint>, Vec<Real>) {
+    while joints.len() < target {
+        let Some((c, _)) = joints
+            .iter()
+            .enumerate()
+            .filter_map(|(c, j)| {
+                j.parent.map(|p| (c, dist(j.position, joints[p as usize].position)))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+        else {
+            break; // a single joint has no bone
+        };
+        let p = joints[c].parent.unwrap() as usize;
+        let (a, b) = (joints[p].position, joints[c].position);
+        let ab = rig_geom::sub(b, a);
+        let len2 = rig_geom::dot(ab, ab).max(1e-300);
+        let t = |v: u32| rig_geom::dot(rig_geom::sub(user[v as usize], a), ab) / len2;
+        let mut taken = Vec::new();
+        joints[c].vertices.retain(|&v| {
+            let keep = t(v) >= 0.75;
+            if !keep {
+                taken.push(v);
+            }
+            keep
+        });
+        joints[p].vertices.retain(|&v| {
+            let keep = !(0.25..=1.0).contains(&t(v));
+            if !keep {
+                taken.push(v);
+            }
+            keep
+        });
+        taken.sort_unstable();
+        let k = joints.len() as u32;
+        joints.push(Joint {
+            name: String::new(),
+            position: rig_geom::scale(rig_geom::add(a, b), 0.5),
+            parent: Some(p as u32),
+            vertices: taken,
+            volume: 0.0,
+        });
+        let half = 0.5 * vols[c];
+        vols[c] -= half;
+        vols.push(half);
+        joints[c].parent = Some(k);
+    }
+    // Breadth-first renumbering from the root.
+    let mut children = vec![Vec::new(); joints.len()];
+    for (j, joint) in joints.iter().enumerate() {
+        if let Some(p) = joint.parent {
+            children[p as usize].push(j);
+        }
+    }
+    let mut order = Vec::with_capacity(joints.len());
+    let mut queue = VecDeque::from([0usize]);
+    while let Some(j) = queue.pop_front() {
+        order.push(j);
+        queue.extend(children[j].iter().copied());
+    }
+    let mut new_index = vec![0u32; joints.len()];
+    for (i, &j) in order.iter().enumerate() {
+        new_index[j] = i as u32;
+    }
+    let mut slots: Vec<Option<Joint>> = joints.into_iter().map(Some).collect();
+    let out_j: Vec<Joint> = order
+        .iter()
+        .map(|&j| {
+            let mut joint = slots[j].take().unwrap();
+            joint.parent = joint.parent.map(|p| new_index[p as usize]);
+            joint
+        })
+        .collect();
+    let out_v = order.iter().map(|&j| vols[j]).collect();
+    (out_j, out_v)
 }
 
 /// Merges the node with the shortest bone into its parent until `target` nodes remain.

@@ -26,7 +26,8 @@ fn zero_length_bones(s: &Skeleton) -> usize {
 
 /// Every dev mesh gives one valid tree (the frame's validation: one root, parents before
 /// children, every welded vertex in exactly one joint) without zero-length bones. Leaves and
-/// the fraction of joints inside closed meshes are printed as measurements.
+/// the fraction of joints inside closed meshes are printed; on closed meshes at least 95 %
+/// of joints are inside (the issue's `frac_joints_outside_mesh` ≤ 0.05).
 #[test]
 fn every_dev_mesh_gives_a_valid_tree() {
     if test_data::shared_data().is_none() {
@@ -64,6 +65,7 @@ fn every_dev_mesh_gives_a_valid_tree() {
             leaves,
             s.report.loops_cut.len()
         ));
+        assert!(inside.is_nan() || inside >= 0.95, "{name}: only {inside:.3} of joints inside");
     }
     eprintln!("{}", rows.join("\n"));
     assert!(rows.len() >= 16);
@@ -109,8 +111,9 @@ fn wrong_frame_kind_is_refused() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// `--joints N` gives exactly N joints, a valid tree, for every N from 1 to the size of the
-/// curve skeleton; 0 and more are refused with the possible range.
+/// `--joints N` gives exactly N joints, a valid tree without zero-length bones, for every N
+/// from 1 to twice the size of the curve skeleton (beyond it, the longest bones are split);
+/// 0 and more joints than vertices are refused with the possible range.
 #[test]
 fn joints_n_gives_exactly_n_joints() {
     let source = mesh_io::load_path(&test_data::fixture("hand_lowres.obj"), None).unwrap();
@@ -123,15 +126,31 @@ fn joints_n_gives_exactly_n_joints() {
     .unwrap();
     let nodes = full.report.curve_nodes as usize;
     assert!(nodes >= 5, "{nodes} curve nodes");
-    for n in 1..=nodes {
+    for n in 1..=2 * nodes {
         let o = skeletonize::Options { joints: Some(n), ..Default::default() };
         let s = skeletonize::run(contracted.clone(), &o).unwrap();
         assert_eq!(s.joints.len(), n, "--joints {n}");
+        assert_eq!(zero_length_bones(&s), 0, "--joints {n}");
         rig_ir::encode_frame(&s).unwrap_or_else(|e| panic!("--joints {n}: {e}"));
+        if n > nodes {
+            // Splitting keeps the leaves (fingertips) and only adds joints along bones.
+            let leaves = |s: &Skeleton| {
+                (0..s.joints.len())
+                    .filter(|&j| !s.joints.iter().any(|x| x.parent == Some(j as u32)))
+                    .count()
+            };
+            let curve = skeletonize::run(
+                contracted.clone(),
+                &skeletonize::Options { joints: Some(nodes), ..Default::default() },
+            )
+            .unwrap();
+            assert_eq!(leaves(&s), leaves(&curve), "--joints {n}");
+        }
     }
-    for bad in [0, nodes + 1] {
+    let vertices = contracted.graph.welded.positions.len();
+    for bad in [0, vertices + 1] {
         let o = skeletonize::Options { joints: Some(bad), ..Default::default() };
         let e = skeletonize::run(contracted.clone(), &o).unwrap_err().to_string();
-        assert!(e.contains(&format!("1 to {nodes} joints are possible")), "{e}");
+        assert!(e.contains(&format!("1 to {vertices} joints are possible")), "{e}");
     }
 }

@@ -29,7 +29,8 @@ struct Cli {
     /// Keep every node of the curve skeleton (no chain merging or spur pruning).
     #[arg(long, conflicts_with = "joints")]
     keep_curve_skeleton: bool,
-    /// Exactly N joints (1 up to the curve skeleton's size): shortest bones are merged away.
+    /// Exactly N joints: shortest bones are merged away down to N; above the curve
+    /// skeleton's size the longest bones are split at their middle.
     #[arg(long, value_name = "N")]
     joints: Option<usize>,
     /// Merge a joint with one child when its two bones bend less than this (degrees).
@@ -62,11 +63,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;
     log.info(format_args!(
-        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away), {} loop edges cut",
+        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away, {} moved inside the surface), {} loop edges cut",
         r.short_edge_merges,
         r.half_edge_collapses,
         r.curve_nodes,
         r.merged_nodes,
+        r.moved_inside,
         r.loops_cut.len()
     ));
     let size = stage_cli::write_frame(cli.io.output.as_deref(), &s)?;

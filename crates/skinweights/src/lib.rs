@@ -12,9 +12,8 @@
 //!
 //! [`DistanceTo::Bones`] measures the distance to the bone segments a joint drives (from
 //! the joint to each child) instead of to its point: a multi-source Dijkstra seeded at the
-//! vertices nearest to points sampled along those bones. A leaf drives no bone: a leaf of
-//! our own skeleton (which stands for the region of a limb tip) is measured to its point,
-//! a leaf of a skeleton file (an end marker, like `*_tip`) gets no weight.
+//! vertices nearest to points sampled along those bones. A leaf drives no bone and is
+//! measured to its point.
 //!
 //! A skeleton from a file ([`with_skeleton_file`]) has no vertex regions; there the
 //! nearest vertex is the nearest one whose normal faces away from the point (the point is
@@ -244,9 +243,10 @@ fn seeds_of(
                     samples.push((p, [k, c]));
                 }
             }
-            // A leaf of our own skeleton stands for a limb tip's region and keeps its
-            // point; a leaf of a skeleton file is an end marker and drives nothing.
-            if children[k].is_empty() && (regions.is_some() || centre.len() == 1) {
+            // A leaf drives no bone; it is measured to its point (for our own skeleton it
+            // stands for a limb tip's region; for skeleton files this scored better on
+            // the dev rigs than leaving end joints unweighted).
+            if children[k].is_empty() {
                 samples.push((centre[k], [k, k]));
             }
         }

@@ -1,14 +1,16 @@
-//! `cargo xtask`: meshrig's developer tasks. std only, one module per task.
+//! `cargo xtask`: meshrig's developer tasks, one module per task (std + serde_json).
 //!
 //! - `cargo xtask pipeline [MESH] [-o OUT] [--keep DIR]`: build the stage binaries
 //!   (release) and run them as a pipeline on MESH (default: the bundled cat).
 //! - `cargo xtask bench [--quick]`: criterion benches, then a size-series table of each
 //!   stage binary's wall time and peak memory.
 //! - `cargo xtask golden`: regenerate the golden outputs the tests compare against.
+//! - `cargo xtask score`: rig the dev rigs and score them with the shared scorer.
 
 mod bench;
 mod golden;
 mod pipeline;
+mod score;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -29,6 +31,9 @@ tasks:
   bench [--quick]                         criterion benches (skipped with --quick),
                                           then a size-series table of the stage binaries
   golden                                  regenerate the golden outputs the tests compare
+  score [--only skin|full|nogt] [SKINWEIGHTS OPTIONS...]
+                                          rig the dev rigs and score them with
+                                          ../shared/tools/score_rig.py (markdown tables)
 ";
 
 fn main() -> ExitCode {
@@ -37,6 +42,7 @@ fn main() -> ExitCode {
         Some("pipeline") => pipeline::run(&args[1..]),
         Some("bench") => bench::run(&args[1..]),
         Some("golden") => golden::run(&args[1..]),
+        Some("score") => score::run(&args[1..]),
         Some("-h" | "--help" | "help") => {
             print!("{USAGE}");
             return ExitCode::SUCCESS;

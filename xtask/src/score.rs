@@ -1,0 +1,268 @@
+//! `cargo xtask score`: rig the dev rigs and score them with `../shared/tools/score_rig.py`.
+//!
+//! Three tables, each row one `.dae` scored by the shared scorer (RigNet's metrics):
+//! - `skin`: the ground-truth skeleton (`skinweights --skeleton *_gt.json` on the bind-pose
+//!   mesh), so skin quality is measured apart from skeleton quality;
+//! - `full`: the whole pipeline with `--joints` = the ground truth's joint count, scored
+//!   against the ground truth (skeleton and skin);
+//! - `nogt`: the whole pipeline on every dev mesh, no-ground-truth metrics.
+//!
+//! Extra arguments go to `skinweights` (e.g. `--distance-to joints --falloff 4`).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use crate::{build_release, root};
+
+/// (rig folder, bind mesh, ground truth, has weights)
+const RIGS: [(&str, &str, &str, bool); 5] = [
+    ("webxr_hand_left", "webxr_hand_left_bind.obj", "webxr_hand_left_gt.json", true),
+    ("elephant", "elephant_bind.obj", "elephant_gt.json", true),
+    ("test_animation", "test_animation_bind.obj", "test_animation_gt.json", false),
+    ("riggedsimple", "riggedsimple_bind.obj", "riggedsimple_gt.json", true),
+    ("simpleskin", "simpleskin_bind.obj", "simpleskin_gt.json", true),
+];
+
+struct Ctx {
+    bin: PathBuf,
+    python: String,
+    scorer: PathBuf,
+    tmp: PathBuf,
+    skin_args: Vec<String>,
+}
+
+fn run_ok(cmd: &mut Command, what: &str) -> Result<(), String> {
+    let st = cmd.status().map_err(|e| format!("cannot start {what}: {e}"))?;
+    if st.success() {
+        Ok(())
+    } else {
+        Err(format!("{what} failed ({st})"))
+    }
+}
+
+impl Ctx {
+    fn stage(&self, name: &str, input: &Path, out: &Path, args: &[String]) -> Result<(), String> {
+        run_ok(
+            Command::new(self.bin.join(name)).arg(input).arg("-q").arg("-o").arg(out).args(args),
+            name,
+        )
+    }
+
+    /// The whole pipeline (or, with `skeleton`, mesh-graph + skinweights --skeleton) → .dae.
+    fn rig(
+        &self,
+        mesh: &Path,
+        tag: &str,
+        joints: Option<usize>,
+        skeleton: Option<&Path>,
+    ) -> Result<PathBuf, String> {
+        let t = |ext: &str| self.tmp.join(format!("{tag}.{ext}"));
+        self.stage("mesh-graph", mesh, &t("graph"), &[])?;
+        let mut skin_args = self.skin_args.clone();
+        let skin_input = match skeleton {
+            Some(s) => {
+                skin_args.push("--skeleton".into());
+                skin_args.push(s.display().to_string());
+                t("graph")
+            }
+            None => {
+                self.stage("contract", &t("graph"), &t("contracted"), &[])?;
+                let j: Vec<String> =
+                    joints.map_or(Vec::new(), |n| vec!["--joints".into(), n.to_string()]);
+                self.stage("skeletonize", &t("contracted"), &t("skeleton"), &j)?;
+                t("skeleton")
+            }
+        };
+        self.stage("skinweights", &skin_input, &t("rig"), &skin_args)?;
+        self.stage("collada-write", &t("rig"), &t("dae"), &[])?;
+        Ok(t("dae"))
+    }
+
+    /// Scorer JSON for `pred` (against `gt`, or `--nogt`).
+    fn score(
+        &self,
+        gt: Option<&Path>,
+        pred: &Path,
+        tag: &str,
+    ) -> Result<serde_json::Value, String> {
+        let json = self.tmp.join(format!("{tag}.score.json"));
+        let mut cmd = Command::new(&self.python);
+        cmd.arg(&self.scorer);
+        match gt {
+            Some(g) => cmd.arg(g).arg(pred).arg("--skip-nogt"),
+            None => cmd.arg("--nogt").arg(pred),
+        };
+        cmd.arg("--json").arg(&json).arg("--quiet").stdout(Stdio::null());
+        run_ok(&mut cmd, "score_rig.py")?;
+        let text = std::fs::read_to_string(&json).map_err(|e| e.to_string())?;
+        // Python's json writes NaN and Infinity, which JSON does not have.
+        let text =
+            text.replace("-Infinity", "null").replace("Infinity", "null").replace("NaN", "null");
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", json.display()))
+    }
+}
+
+fn num(v: &serde_json::Value, path: &[&str]) -> String {
+    let mut cur = v;
+    for p in path {
+        match cur.get(p) {
+            Some(x) => cur = x,
+            None => return "-".into(),
+        }
+    }
+    match cur.as_f64() {
+        Some(x) if x.fract() == 0.0 && x.abs() < 1e9 => format!("{x}"),
+        Some(x) => format!("{x:.3}"),
+        None => match cur.as_bool() {
+            Some(b) => b.to_string(),
+            None => "-".into(),
+        },
+    }
+}
+
+fn gt_joint_count(gt: &Path) -> Result<usize, String> {
+    let text = std::fs::read_to_string(gt).map_err(|e| format!("{}: {e}", gt.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+    v.get("joints").and_then(|j| j.as_array()).map(Vec::len).ok_or("no joints".into())
+}
+
+pub fn run(args: &[String]) -> Result<(), String> {
+    let mut tables = vec!["skin", "full", "nogt"];
+    let mut skin_args = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--only" => {
+                let t = it.next().ok_or("--only needs skin, full or nogt")?;
+                tables.retain(|x| x == t);
+            }
+            _ => skin_args.push(a.clone()),
+        }
+    }
+    let shared = root().join("../shared");
+    let installer = shared.join("tools/install-scorer.sh");
+    let out = Command::new("bash")
+        .arg(&installer)
+        .stderr(Stdio::inherit())
+        .output()
+        .map_err(|e| format!("{}: {e}", installer.display()))?;
+    if !out.status.success() {
+        return Err(format!("{} failed", installer.display()));
+    }
+    let python =
+        String::from_utf8_lossy(&out.stdout).trim().lines().last().unwrap_or("").to_string();
+    let bin =
+        build_release(&["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"])?;
+    let tmp = std::env::temp_dir().join(format!("meshrig-score-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
+    let ctx = Ctx { bin, python, scorer: shared.join("tools/score_rig.py"), tmp, skin_args };
+    let result = tables_run(&ctx, &tables, &shared.join("data"));
+    let _ = std::fs::remove_dir_all(&ctx.tmp);
+    result
+}
+
+fn tables_run(ctx: &Ctx, tables: &[&str], data: &Path) -> Result<(), String> {
+    eprintln!("xtask: skinweights {}", ctx.skin_args.join(" "));
+
+    if tables.contains(&"skin") {
+        println!("\n### skin weights on the ground-truth skeleton\n");
+        println!("| rig | joints | precision | recall | avg_l1 | retarget_avg | retarget_max | bestfit_avg |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+        for (dir, mesh, gt, weighted) in RIGS {
+            if !weighted {
+                continue;
+            }
+            let d = data.join("rigged").join(dir);
+            let dae = ctx.rig(&d.join(mesh), &format!("{dir}-skin"), None, Some(&d.join(gt)))?;
+            let s = ctx.score(Some(&d.join(gt)), &dae, &format!("{dir}-skin"))?;
+            let k = |m: &str| num(&s, &["skinning", m]);
+            println!(
+                "| {dir} | {} | {} | {} | {} | {} | {} | {} |",
+                num(&s, &["skeleton", "n_joints_gt"]),
+                k("precision"),
+                k("recall"),
+                k("avg_l1"),
+                k("retarget_avg"),
+                k("retarget_max"),
+                k("bestfit_avg")
+            );
+        }
+    }
+    if tables.contains(&"full") {
+        println!("\n### whole pipeline, `--joints` = the ground truth's count\n");
+        println!("| rig | joints | cd_j2j | cd_j2b | cd_b2b | iou | skin precision | recall | avg_l1 | retarget_avg |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        for (dir, mesh, gt, weighted) in RIGS {
+            let d = data.join("rigged").join(dir);
+            let n = gt_joint_count(&d.join(gt))?;
+            let dae = match ctx.rig(&d.join(mesh), &format!("{dir}-full"), Some(n), None) {
+                Ok(p) => p,
+                Err(e) => {
+                    println!("| {dir} | {n} | {e} | | | | | | | |");
+                    continue;
+                }
+            };
+            let s = ctx.score(Some(&d.join(gt)), &dae, &format!("{dir}-full"))?;
+            let k = |m: &str| num(&s, &["skeleton", m]);
+            let w = |m: &str| if weighted { num(&s, &["skinning", m]) } else { "-".into() };
+            println!(
+                "| {dir} | {n} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                k("cd_j2j"),
+                k("cd_j2b"),
+                k("cd_b2b"),
+                k("iou"),
+                w("precision"),
+                w("recall"),
+                w("avg_l1"),
+                w("retarget_avg")
+            );
+        }
+    }
+    if tables.contains(&"nogt") {
+        println!("\n### whole pipeline, no ground truth\n");
+        println!("| mesh | joints | outside | far_weight_mass | dominant far | islands | max infl | weight sum err | single tree |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---:|---|");
+        let mut meshes: Vec<PathBuf> = Vec::new();
+        for sub in [
+            "meshes",
+            "rigged/elephant",
+            "rigged/test_animation",
+            "rigged/webxr_hand_left",
+            "rigged/riggedsimple",
+            "rigged/simpleskin",
+        ] {
+            let Ok(rd) = std::fs::read_dir(data.join(sub)) else { continue };
+            for e in rd.flatten() {
+                let p = e.path();
+                let n = p.file_name().unwrap_or_default().to_string_lossy().to_string();
+                if (n.ends_with(".obj") || n.ends_with(".off") || n.ends_with(".ply"))
+                    && !n.contains("1600k")
+                {
+                    meshes.push(p);
+                }
+            }
+        }
+        meshes.sort();
+        for m in meshes {
+            let name = m.file_name().unwrap_or_default().to_string_lossy().to_string();
+            let dae = ctx.rig(&m, &format!("{name}-nogt"), None, None)?;
+            let s = ctx.score(None, &dae, &format!("{name}-nogt"))?;
+            let g = |k: &str| {
+                let v = s.get("nogt").unwrap_or(&s);
+                num(v, &[k])
+            };
+            println!(
+                "| {name} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                num(&s, &["n_joints"]),
+                g("frac_joints_outside_mesh"),
+                g("far_weight_mass"),
+                g("frac_dominant_geodesically_far"),
+                g("joints_with_weight_islands"),
+                g("max_influences"),
+                g("weight_sum_err_max"),
+                g("skeleton_is_single_tree")
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,202 @@
+//! Limbs found: every limb tip of a mesh gets a leaf joint near it. The tips are found
+//! independently of the skeleton, from the mesh alone: for the hand, the local maxima of
+//! the geodesic distance from the wrist (its open boundary) over geodesic balls; for the horse, its four
+//! hooves (connected pieces of the surface's lowest tenth) and the two ends of its length
+//! (nose and tail).
+
+use std::collections::BinaryHeap;
+
+use rig_geom::{dist, Real, Vec3};
+use rig_ir::Skeleton;
+
+fn skeleton_of(path: &std::path::Path) -> Skeleton {
+    let source = mesh_io::load_path(path, None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    skeletonize::run(contracted, &Default::default()).unwrap()
+}
+
+fn adjacency(s: &Skeleton) -> Vec<Vec<(usize, Real)>> {
+    let g = &s.contracted.graph;
+    let p = &g.welded.positions;
+    let mut adj = vec![Vec::new(); p.len()];
+    for e in &g.edges {
+        let (a, b) = (e.a as usize, e.b as usize);
+        let l = dist(p[a], p[b]);
+        adj[a].push((b, l));
+        adj[b].push((a, l));
+    }
+    adj
+}
+
+fn geodesic_from(adj: &[Vec<(usize, Real)>], sources: &[usize]) -> Vec<Real> {
+    #[derive(PartialEq)]
+    struct E(Real, usize);
+    impl Eq for E {}
+    impl PartialOrd for E {
+        fn partial_cmp(&self, o: &E) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for E {
+        fn cmp(&self, o: &E) -> std::cmp::Ordering {
+            o.0.total_cmp(&self.0)
+        }
+    }
+    let mut d = vec![Real::INFINITY; adj.len()];
+    let mut h = BinaryHeap::new();
+    for &s in sources {
+        d[s] = 0.0;
+        h.push(E(0.0, s));
+    }
+    while let Some(E(dv, v)) = h.pop() {
+        if dv > d[v] {
+            continue;
+        }
+        for &(w, l) in &adj[v] {
+            if dv + l < d[w] {
+                d[w] = dv + l;
+                h.push(E(dv + l, w));
+            }
+        }
+    }
+    d
+}
+
+/// Leaf joints, in normalised coordinates.
+fn leaves(s: &Skeleton) -> Vec<Vec3> {
+    let n = s.contracted.graph.normalization;
+    (0..s.joints.len())
+        .filter(|&j| !s.joints.iter().any(|x| x.parent == Some(j as u32)))
+        .map(|j| n.to_normalized(s.joints[j].position))
+        .collect()
+}
+
+/// Matches every tip to a distinct leaf within `radius` (greedy by distance), or panics
+/// naming the tip that has none; returns which leaves were used.
+fn assert_each_tip_has_its_own_leaf(
+    what: &str,
+    tips: &[(String, Vec3)],
+    leaves: &[Vec3],
+    radius: Real,
+) -> Vec<bool> {
+    let mut pairs: Vec<(Real, usize, usize)> = Vec::new();
+    for (t, (_, p)) in tips.iter().enumerate() {
+        for (l, q) in leaves.iter().enumerate() {
+            pairs.push((dist(*p, *q), t, l));
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut tip_leaf = vec![None; tips.len()];
+    let mut used = vec![false; leaves.len()];
+    for (d, t, l) in pairs {
+        if d <= radius && tip_leaf[t].is_none() && !used[l] {
+            tip_leaf[t] = Some(d);
+            used[l] = true;
+        }
+    }
+    for (t, (name, _)) in tips.iter().enumerate() {
+        eprintln!("{what}: {name}: leaf at {:?}", tip_leaf[t]);
+        assert!(tip_leaf[t].is_some(), "{what}: no leaf joint within {radius} of the {name}");
+    }
+    used
+}
+
+#[test]
+fn hand_lowres_has_a_leaf_at_each_fingertip() {
+    let s = skeleton_of(&test_data::fixture("hand_lowres.obj"));
+    let adj = adjacency(&s);
+    let g = &s.contracted.graph;
+    let p = &g.welded.positions;
+    // The wrist: the vertices of the open boundary.
+    let mut count = std::collections::HashMap::new();
+    for t in &g.welded.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+            *count.entry((a, b)).or_insert(0) += 1;
+        }
+    }
+    let wrist: Vec<usize> = count
+        .iter()
+        .filter(|(_, &c)| c == 1)
+        .flat_map(|(&(a, b), _)| [a as usize, b as usize])
+        .collect();
+    assert!(!wrist.is_empty(), "hand_lowres is open at the wrist");
+    let d = geodesic_from(&adj, &wrist);
+    // Tips: vertices farther from the wrist than every vertex within a geodesic 0.1 of
+    // them, and more than a third of the farthest distance away (no bumps on the palm).
+    let far = d.iter().copied().fold(0.0, Real::max);
+    let mut tips: Vec<(String, Vec3)> = Vec::new();
+    for v in 0..p.len() {
+        if d[v] < far / 3.0 {
+            continue;
+        }
+        let around = geodesic_from(&adj, &[v]);
+        let is_max = (0..p.len())
+            .all(|w| w == v || around[w] > 0.1 || d[w] < d[v] || (d[w] == d[v] && w > v));
+        if is_max {
+            tips.push((format!("fingertip {}", tips.len() + 1), p[v]));
+        }
+    }
+    assert_eq!(tips.len(), 5, "the mesh test should find five fingertips: {tips:?}");
+    assert_each_tip_has_its_own_leaf("hand_lowres", &tips, &leaves(&s), 0.1);
+    assert_eq!(leaves(&s).len(), 5, "one leaf per finger, no spurs");
+}
+
+#[test]
+fn horse_has_a_leaf_at_each_hoof_the_nose_and_the_tail() {
+    let Some(path) = test_data::shared_mesh("horse_v1987.off") else { return };
+    let s = skeleton_of(&path);
+    let adj = adjacency(&s);
+    let p = &s.contracted.graph.welded.positions;
+    let b = rig_geom::Aabb::of_points(p);
+    let ext = rig_geom::sub(b.max, b.min);
+    // The horse stands on z (the file's up); its length is the longer horizontal axis.
+    let up = 2;
+    let long = if ext[0] > ext[1] { 0 } else { 1 };
+    let low: Vec<bool> = p.iter().map(|q| q[up] < b.min[up] + 0.1 * ext[up]).collect();
+    // Hooves: connected pieces of the low vertices.
+    let mut piece = vec![usize::MAX; p.len()];
+    let mut hooves: Vec<Vec<usize>> = Vec::new();
+    for v in 0..p.len() {
+        if !low[v] || piece[v] != usize::MAX {
+            continue;
+        }
+        let mut stack = vec![v];
+        piece[v] = hooves.len();
+        let mut members = Vec::new();
+        while let Some(a) = stack.pop() {
+            members.push(a);
+            for &(w, _) in &adj[a] {
+                if low[w] && piece[w] == usize::MAX {
+                    piece[w] = hooves.len();
+                    stack.push(w);
+                }
+            }
+        }
+        hooves.push(members);
+    }
+    assert_eq!(hooves.len(), 4, "the mesh test should find four hooves");
+    let tips: Vec<(String, Vec3)> = hooves
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let c = m.iter().fold([0.0; 3], |acc, &v| rig_geom::add(acc, p[v]));
+            (format!("hoof {}", k + 1), rig_geom::scale(c, 1.0 / m.len() as Real))
+        })
+        .collect();
+    let leaves = leaves(&s);
+    let used = assert_each_tip_has_its_own_leaf("horse_v1987", &tips, &leaves, 0.12);
+    // Head and tail: a further leaf in the last 15 % of the length at each end, above the
+    // legs (this horse's tail is a stub at the top of the rump).
+    for (name, sign) in [("one end", 1.0), ("the other end", -1.0)] {
+        let reach = sign * if sign > 0.0 { b.max[long] } else { b.min[long] };
+        let found = leaves.iter().enumerate().any(|(l, q)| {
+            !used[l]
+                && sign * q[long] >= reach - 0.15 * ext[long]
+                && q[up] > b.min[up] + 0.3 * ext[up]
+        });
+        eprintln!("horse_v1987: {name}: leaf {found}");
+        assert!(found, "horse_v1987: no leaf (head or tail) at {name} of its length");
+    }
+}

@@ -7,7 +7,8 @@
 //!   against the ground truth (skeleton and skin);
 //! - `nogt`: the whole pipeline on every dev mesh, no-ground-truth metrics.
 //!
-//! Extra arguments go to `skinweights` (e.g. `--distance-to joints --falloff 4`).
+//! Extra arguments go to `skinweights` (e.g. `--distance-to joints --falloff 4`);
+//! `--skeletonize ARG` hands one argument to `skeletonize` instead.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -29,6 +30,7 @@ struct Ctx {
     scorer: PathBuf,
     tmp: PathBuf,
     skin_args: Vec<String>,
+    skel_args: Vec<String>,
 }
 
 fn run_ok(cmd: &mut Command, what: &str) -> Result<(), String> {
@@ -67,8 +69,9 @@ impl Ctx {
             }
             None => {
                 self.stage("contract", &t("graph"), &t("contracted"), &[])?;
-                let j: Vec<String> =
+                let mut j: Vec<String> =
                     joints.map_or(Vec::new(), |n| vec!["--joints".into(), n.to_string()]);
+                j.extend(self.skel_args.iter().cloned());
                 self.stage("skeletonize", &t("contracted"), &t("skeleton"), &j)?;
                 t("skeleton")
             }
@@ -129,9 +132,13 @@ fn gt_joint_count(gt: &Path) -> Result<usize, String> {
 pub fn run(args: &[String]) -> Result<(), String> {
     let mut tables = vec!["skin", "full", "nogt"];
     let mut skin_args = Vec::new();
+    let mut skel_args = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
+            "--skeletonize" => {
+                skel_args.push(it.next().ok_or("--skeletonize needs an argument")?.clone());
+            }
             "--only" => {
                 let t = it.next().ok_or("--only needs skin, full or nogt")?;
                 tables.retain(|x| x == t);
@@ -155,7 +162,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
         build_release(&["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"])?;
     let tmp = std::env::temp_dir().join(format!("meshrig-score-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
-    let ctx = Ctx { bin, python, scorer: shared.join("tools/score_rig.py"), tmp, skin_args };
+    let ctx =
+        Ctx { bin, python, scorer: shared.join("tools/score_rig.py"), tmp, skin_args, skel_args };
     let result = tables_run(&ctx, &tables, &shared.join("data"));
     let _ = std::fs::remove_dir_all(&ctx.tmp);
     result
@@ -220,8 +228,8 @@ fn tables_run(ctx: &Ctx, tables: &[&str], data: &Path) -> Result<(), String> {
     }
     if tables.contains(&"nogt") {
         println!("\n### whole pipeline, no ground truth\n");
-        println!("| mesh | joints | outside | far_weight_mass | dominant far | islands | max infl | weight sum err | single tree |");
-        println!("|---|---:|---:|---:|---:|---:|---:|---:|---|");
+        println!("| mesh | joints | outside | centredness | far_weight_mass | dominant far | islands | max infl | weight sum err | single tree |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
         let mut meshes: Vec<PathBuf> = Vec::new();
         for sub in [
             "meshes",
@@ -252,9 +260,10 @@ fn tables_run(ctx: &Ctx, tables: &[&str], data: &Path) -> Result<(), String> {
                 num(v, &[k])
             };
             println!(
-                "| {name} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 num(&s, &["n_joints"]),
                 g("frac_joints_outside_mesh"),
+                g("centredness_asymmetry"),
                 g("far_weight_mass"),
                 g("frac_dominant_geodesically_far"),
                 g("joints_with_weight_islands"),

@@ -25,10 +25,11 @@ pub fn summary(s: &mut String, rig: &Rig) {
     let p = &rig.params;
     let _ = writeln!(
         s,
-        "  skin: up to {} influences, distance to {}, falloff {}, skeleton from {}",
+        "  skin: up to {} influences, distance to {}, falloff {}, {} cutoff, skeleton from {}",
         p.max_influences,
         p.distance_to.name(),
         p.falloff,
+        if p.smooth_cutoff { "smooth" } else { "hard (eq. 4)" },
         p.skeleton_file.as_deref().unwrap_or("skeletonize")
     );
     let mut per_count = vec![0u64; p.max_influences as usize + 1];

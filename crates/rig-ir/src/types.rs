@@ -297,6 +297,8 @@ pub struct SkinParams {
     /// Weights ∝ gd^-falloff.
     pub falloff: Real,
     pub distance_to: DistanceTo,
+    /// The (S+1)-th nearest joint's share was subtracted (weights reach 0 continuously).
+    pub smooth_cutoff: bool,
     /// `None`: the skeleton came from `skeletonize`; otherwise the file it was read from.
     pub skeleton_file: Option<String>,
 }

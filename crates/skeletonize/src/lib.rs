@@ -21,7 +21,9 @@
 //! `--joints N` merges the shortest bones (child into parent) down to N; above the curve
 //! skeleton's size it splits the longest bones at their middle instead.
 //!
-//! Not yet: Au et al.'s boundary-ring embedding.
+//! 7. with `ring_embedding`, Au et al.'s refinement: a joint with two or more neighbours
+//!    moves to the weighted centre of the boundary rings between its region and theirs
+//!    (off by default: it scored worse against ground truth, see [`Options`]).
 
 mod collapse;
 
@@ -46,6 +48,11 @@ pub struct Options {
     pub chain_angle: Real,
     /// Prune a leaf closer to its parent than this × the parent's region radius.
     pub spur_ratio: Real,
+    /// Move joints with two or more neighbours to the centre of their boundary rings (Au et
+    /// al.'s embedding refinement); otherwise every joint stays at its region's centroid.
+    /// Off by default: against the dev rigs' ground truth it moved joints away (CD-J2B
+    /// 0.036 vs 0.027 on webxr_hand_left, 0.086 vs 0.079 on the elephant).
+    pub ring_embedding: bool,
     /// Exactly this many joints: from the full curve skeleton, the shortest bone is merged
     /// (child into parent) until the count is reached (replaces chain/spur simplification).
     pub joints: Option<usize>,
@@ -61,6 +68,7 @@ impl Default for Options {
             chain_angle: 20.0,
             spur_ratio: 0.5,
             joints: None,
+            ring_embedding: false,
         }
     }
 }
@@ -269,6 +277,9 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             joint_of_vertex[v as usize] = j as u32;
         }
     }
+    if options.ring_embedding {
+        refine_embedding(&mut joints, &joint_of_vertex, &contracted);
+    }
     let report = SkeletonReport {
         short_edge_threshold: threshold,
         short_edge_merges: merges,
@@ -279,6 +290,65 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         loops_cut,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+/// Au et al.'s embedding refinement: a joint with two or more tree neighbours moves to
+/// the length-weighted mean of the centres of the boundary rings between its region and
+/// theirs (each ring's centre is the mean of its edges' midpoints, on the original
+/// surface) — the middle of the limb's cross-sections rather than the centroid of a patch
+/// that may lean to one side. Leaves keep the centroid of their region. On a closed mesh a
+/// position outside the surface is not taken.
+fn refine_embedding(joints: &mut [Joint], joint_of_vertex: &[u32], contracted: &Contracted) {
+    let g = &contracted.graph;
+    let orig = &g.welded.positions;
+    // ring (a < b) -> (Σ midpoint · length, Σ length)
+    let mut rings: rig_geom::FastMap<(u32, u32), (Vec3, Real)> = Default::default();
+    for e in &g.edges {
+        if e.kind != rig_ir::EdgeKind::Mesh {
+            continue;
+        }
+        let (a, b) = (joint_of_vertex[e.a as usize], joint_of_vertex[e.b as usize]);
+        if a == b {
+            continue;
+        }
+        let (pa, pb) = (orig[e.a as usize], orig[e.b as usize]);
+        let len = dist(pa, pb);
+        let mid = rig_geom::scale(rig_geom::add(pa, pb), 0.5 * len);
+        let r = rings.entry((a.min(b), a.max(b))).or_insert(([0.0; 3], 0.0));
+        r.0 = rig_geom::add(r.0, mid);
+        r.1 += len;
+    }
+    let inside = contracted.params.by_volume.then(|| InsideTester::new(orig, &g.welded.triangles));
+    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); joints.len()];
+    for (j, joint) in joints.iter().enumerate() {
+        if let Some(p) = joint.parent {
+            neighbours[j].push(p);
+            neighbours[p as usize].push(j as u32);
+        }
+    }
+    for (j, joint) in joints.iter_mut().enumerate() {
+        if neighbours[j].len() < 2 {
+            continue;
+        }
+        let (mut sum, mut weight) = ([0.0; 3], 0.0);
+        for &k in &neighbours[j] {
+            let key = ((j as u32).min(k), (j as u32).max(k));
+            if let Some(&(m, len)) = rings.get(&key) {
+                if len > 0.0 {
+                    // Each ring counts by its length: its centre is m / len.
+                    sum = rig_geom::add(sum, m);
+                    weight += len;
+                }
+            }
+        }
+        if weight == 0.0 {
+            continue;
+        }
+        let p = rig_geom::scale(sum, 1.0 / weight);
+        if inside.as_ref().is_none_or(|t| t.contains(p)) {
+            joint.position = g.normalization.to_user(p);
+        }
+    }
 }
 
 /// More joints than the curve skeleton has: splits the longest bone at its middle until

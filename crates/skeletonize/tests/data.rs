@@ -154,3 +154,31 @@ fn joints_n_gives_exactly_n_joints() {
         assert!(e.contains(&format!("1 to {vertices} joints are possible")), "{e}");
     }
 }
+
+/// `--ring-embedding` (Au et al.'s refinement) moves inner joints to the centre of their
+/// boundary rings and keeps a valid tree, inside the closed cat.
+#[test]
+fn ring_embedding_moves_inner_joints_and_stays_inside() {
+    let source = mesh_io::load_path(&test_data::fixture("cat_lowres.obj"), None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    let plain = skeletonize::run(contracted.clone(), &Default::default()).unwrap();
+    let o = skeletonize::Options { ring_embedding: true, ..Default::default() };
+    let ring = skeletonize::run(contracted, &o).unwrap();
+    rig_ir::encode_frame(&ring).unwrap();
+    assert_eq!(plain.joints.len(), ring.joints.len());
+    let moved = plain.joints.iter().zip(&ring.joints).filter(|(a, b)| a.position != b.position);
+    let moved = moved.count();
+    assert!(moved > 0, "no joint moved");
+    let g = &ring.contracted.graph;
+    let t = InsideTester::new(&g.welded.positions, &g.welded.triangles);
+    for j in &ring.joints {
+        assert!(t.contains(g.normalization.to_normalized(j.position)), "{} outside", j.name);
+    }
+    // Leaves keep their centroid.
+    for (k, (a, b)) in plain.joints.iter().zip(&ring.joints).enumerate() {
+        if !plain.joints.iter().any(|c| c.parent == Some(k as u32)) {
+            assert_eq!(a.position, b.position, "leaf {k} moved");
+        }
+    }
+}

@@ -8,7 +8,10 @@
 //! `S` nearest joints, so memory is O(n·S) per thread.
 //!
 //! Eq. (4): `w(i, k) = gd(i, k)^-p / Σ_{k' ∈ S} gd(i, k')^-p` over the set `S` of the
-//! `max_influences` nearest joints (`p` = `falloff`, 1 in the paper).
+//! `max_influences` nearest joints (`p` = `falloff`, 1 in the paper). Eq. (4) jumps where a
+//! joint enters or leaves `S`; by default ([`Options::smooth_cutoff`]) the first left-out
+//! joint's `gd^-p` is subtracted first, so weights reach zero continuously there (measured
+//! better against every ground truth of the dev set; `--hard-cutoff` is eq. 4 exactly).
 //!
 //! [`DistanceTo::Bones`] measures the distance to the bone segments a joint drives (from
 //! the joint to each child) instead of to its point: a multi-source Dijkstra seeded at the
@@ -39,13 +42,22 @@ pub struct Options {
     /// Weights ∝ distance^-falloff.
     pub falloff: Real,
     pub distance_to: DistanceTo,
+    /// Subtract the (S+1)-th nearest joint's inverse distance, so weights fall to zero
+    /// continuously at the edge of a joint's influence (eq. 4 jumps there).
+    pub smooth_cutoff: bool,
     /// Worker threads; 0 = all cores.
     pub threads: usize,
 }
 
 impl Default for Options {
     fn default() -> Options {
-        Options { max_influences: 4, falloff: 1.0, distance_to: DistanceTo::Bones, threads: 0 }
+        Options {
+            max_influences: 4,
+            falloff: 1.0,
+            distance_to: DistanceTo::Bones,
+            smooth_cutoff: true,
+            threads: 0,
+        }
     }
 }
 
@@ -174,6 +186,7 @@ fn params(options: &Options, skeleton_file: Option<String>) -> SkinParams {
         max_influences: options.max_influences,
         falloff: options.falloff,
         distance_to: options.distance_to,
+        smooth_cutoff: options.smooth_cutoff,
         skeleton_file,
     }
 }
@@ -357,6 +370,8 @@ fn compute(
         .collect();
     let work: Vec<usize> = (0..centre.len()).filter(|&k| !seeds[k].is_empty()).collect();
     let s = options.max_influences as usize;
+    // With a smooth cutoff the (S+1)-th nearest joint is needed too.
+    let kept = s + usize::from(options.smooth_cutoff);
 
     let threads = match options.threads {
         0 => std::thread::available_parallelism().map_or(1, |t| t.get()),
@@ -368,7 +383,7 @@ fn compute(
             .map(|t| {
                 let (work, seeds, graph) = (&work, &seeds, &graph);
                 scope.spawn(move || {
-                    let mut near = Nearest::new(n, s);
+                    let mut near = Nearest::new(n, kept);
                     let mut d = vec![0.0; n];
                     let mut heap = Heap::default();
                     for &k in work.iter().skip(t).step_by(threads) {
@@ -398,21 +413,29 @@ fn compute(
     offsets.push(0u32);
     let mut w = Vec::with_capacity(s);
     for i in 0..n {
-        let (d, j) = (&near.d[i * s..(i + 1) * s], &near.j[i * s..(i + 1) * s]);
+        let (d, j) = (&near.d[i * kept..(i + 1) * kept], &near.j[i * kept..(i + 1) * kept]);
         if !d[0].is_finite() {
             return Err(Error::Unreachable(i));
         }
         report.max_nearest_distance = report.max_nearest_distance.max(d[0]);
         let d0 = d[0].max(MIN_DISTANCE);
         // (d0 / d)^p ≤ 1: no overflow when d0 → 0.
+        let inv = |dq: Real| (d0 / dq.max(MIN_DISTANCE)).powf(options.falloff);
+        // Smooth cutoff: subtract the first left-out joint's share, so a joint's weight
+        // falls to 0 exactly where it leaves the S nearest (no seam in the skin).
+        let floor = if options.smooth_cutoff && d[s].is_finite() { inv(d[s]) } else { 0.0 };
         w.clear();
         for q in 0..s {
             if d[q].is_finite() {
-                let x = (d0 / d[q].max(MIN_DISTANCE)).powf(options.falloff);
-                if x > 0.0 {
+                let x = inv(d[q]) - floor;
+                if x > 1e-12 {
                     w.push((j[q], x));
                 }
             }
+        }
+        if w.is_empty() {
+            // S + 1 joints at the same distance: the plain formula.
+            w.extend((0..s).filter(|&q| d[q].is_finite()).map(|q| (j[q], inv(d[q]))));
         }
         let total: Real = w.iter().map(|x| x.1).sum();
         for &(joint, x) in &w {

@@ -33,6 +33,10 @@ struct Cli {
     /// skeleton's size the longest bones are split at their middle.
     #[arg(long, value_name = "N")]
     joints: Option<usize>,
+    /// Move each joint with two or more neighbours to the centre of the boundary rings
+    /// between its region and theirs (Au et al.'s refinement; default: region centroids).
+    #[arg(long)]
+    ring_embedding: bool,
     /// Merge a joint with one child when its two bones bend less than this (degrees).
     #[arg(long, value_name = "DEG", default_value_t = skeletonize::Options::default().chain_angle)]
     chain_angle: f64,
@@ -59,6 +63,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         chain_angle: cli.chain_angle,
         spur_ratio: cli.spur_ratio,
         joints: cli.joints,
+        ring_embedding: cli.ring_embedding,
     };
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;

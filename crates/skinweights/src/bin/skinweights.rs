@@ -41,6 +41,10 @@ struct Cli {
     /// Take the joints from this skeleton file (.json, .dae, .gltf, .glb).
     #[arg(long, value_name = "FILE")]
     skeleton: Option<PathBuf>,
+    /// Normalise over the S nearest joints exactly as eq. (4) of the paper, with a jump
+    /// where a joint leaves them (default: its share reaches 0 continuously there).
+    #[arg(long)]
+    hard_cutoff: bool,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
@@ -62,6 +66,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Mode::Joints => DistanceTo::Joints,
             Mode::Bones => DistanceTo::Bones,
         },
+        smooth_cutoff: !cli.hard_cutoff,
         threads: cli.threads,
     };
     let rig = match &cli.skeleton {

@@ -147,8 +147,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
         }
         return Ok(());
     }
-    print!("{}", summary(&frame, &input_name(path)));
-    Ok(())
+    let text = summary(&frame, &input_name(path));
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        // `rig-inspect f | head`: the reader left; that is not an error.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r.map_err(|e| CliError::msg(format!("<stdout>: {e}"))),
+    }
 }
 
 fn summary(frame: &Frame, shown: &str) -> String {

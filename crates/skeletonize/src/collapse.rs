@@ -6,7 +6,8 @@
 //! `F_a = p_jᵀ (Q_i + Q_j) p_j` (Q the sum over incident edges of `KᵀK`, K measuring the
 //! squared distance to the edge's line; Q_j ← Q_i + Q_j after a collapse) and the sampling
 //! term `F_b = |p_i − p_j| · Σ_{k∈N(i)} |p_i − p_k|`. Only edges that still bound a face are
-//! collapsed. A binary heap with per-node versions gives lazy invalidation: O(n log n).
+//! collapsed. A binary heap with per-node versions (one for a node as the source of a
+//! half-edge, one as its target) gives lazy invalidation: O(n log n).
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -66,7 +67,10 @@ pub(crate) struct Complex {
     faces_of: Vec<Vec<u32>>,
     face_keys: FastSet<[u32; 3]>,
     alive: Vec<bool>,
-    version: Vec<u32>,
+    /// Bumped when a node's cost as the source of a half-edge (its neighbourhood) changes.
+    src_version: Vec<u32>,
+    /// Bumped when its cost as the target (its quadric) changes.
+    tgt_version: Vec<u32>,
     live_faces: usize,
 }
 
@@ -138,7 +142,8 @@ impl Complex {
             faces_of,
             face_keys,
             alive: vec![true; n],
-            version: vec![0; n],
+            src_version: vec![0; n],
+            tgt_version: vec![0; n],
             live_faces,
         }
     }
@@ -173,8 +178,8 @@ impl Complex {
                     cost.to_bits(),
                     i,
                     j,
-                    c.version[i as usize],
-                    c.version[j as usize],
+                    c.src_version[i as usize],
+                    c.tgt_version[j as usize],
                 )));
             }
         };
@@ -208,7 +213,7 @@ impl Complex {
             if !self.alive[iu] || !self.alive[ju] {
                 continue;
             }
-            if self.version[iu] != vi || self.version[ju] != vj {
+            if self.src_version[iu] != vi || self.tgt_version[ju] != vj {
                 // Lazy invalidation: a neighbourhood changed; requeue at the current cost.
                 push(&self, &mut heap, i, j);
                 continue;
@@ -297,9 +302,13 @@ impl Complex {
             }
         }
         self.alive[iu] = false;
-        self.version[ju] += 1;
+        // j's quadric (its cost as a target) and neighbourhood (as a source) changed; its
+        // neighbours' neighbourhoods changed (their cost as sources). Their cost as targets
+        // depends only on their own position and quadric: still valid.
+        self.src_version[ju] += 1;
+        self.tgt_version[ju] += 1;
         for &k in &self.nbr[ju] {
-            self.version[k as usize] += 1;
+            self.src_version[k as usize] += 1;
         }
     }
 }

@@ -491,6 +491,9 @@ fn simplify(
     let m = members.len();
     let cos_max = options.chain_angle.to_radians().cos();
     let mut merged = 0;
+    // Mean distance of a node's vertices to its centre; recomputed only when its members
+    // change (the root's region can hold most of a 1.6M-vertex mesh).
+    let mut radius: Vec<Option<Real>> = vec![None; m];
     loop {
         let mut children: Vec<Vec<u32>> = vec![Vec::new(); m];
         for &a in order {
@@ -524,6 +527,8 @@ fn simplify(
                                 if dist(q, centre[pu]) <= dist(q, centre[cu]) { pu } else { cu };
                             members[to].push(v);
                         }
+                        radius[pu] = None;
+                        radius[cu] = None;
                         parent[cu] = p;
                         removed[au] = true;
                         merged += 1;
@@ -533,14 +538,17 @@ fn simplify(
                 }
                 // A short spur: merge the leaf into its parent.
                 [] => {
-                    let radius = members[pu]
-                        .iter()
-                        .map(|&v| dist(orig[v as usize], centre[pu]))
-                        .sum::<Real>()
-                        / members[pu].len().max(1) as Real;
-                    if dist(centre[au], centre[pu]) < options.spur_ratio * radius {
+                    let r = *radius[pu].get_or_insert_with(|| {
+                        members[pu]
+                            .iter()
+                            .map(|&v| dist(orig[v as usize], centre[pu]))
+                            .sum::<Real>()
+                            / members[pu].len().max(1) as Real
+                    });
+                    if dist(centre[au], centre[pu]) < options.spur_ratio * r {
                         let moved = std::mem::take(&mut members[au]);
                         members[pu].extend(moved);
+                        radius[pu] = None;
                         removed[au] = true;
                         merged += 1;
                         changed = true;

@@ -118,7 +118,7 @@ pub fn run_with_progress(
     check_options(options)?;
     let n = graph.welded.positions.len();
     if options.proxy_above > 0 && n > options.proxy_above && options.proxy_vertices < n {
-        if let Some(pg) = proxy::build(&graph, options.proxy_vertices) {
+        if let Some((pg, vertex_of)) = proxy::build(&graph, options.proxy_vertices) {
             let closed = graph.report.repaired.boundary_edges == 0;
             let core = contract_graph(&pg, options, closed, progress)?;
             let pn = pg.normalization;
@@ -130,6 +130,13 @@ pub fn run_with_progress(
             let positions = back(&core.positions);
             let kept_iterations = core.kept_iterations.iter().map(|k| back(k)).collect();
             let params = ContractParams { proxy_vertices: rest.len() as u64, ..core.params };
+            let proxy = rig_ir::ContractionProxy {
+                vertex_of,
+                // `pn.to_user` is the original's normalised frame: the proxy was built there.
+                contracted: core.positions.iter().map(|&p| pn.to_user(p)).collect(),
+                triangles: pg.welded.triangles.clone(),
+                edges: pg.edges.iter().map(|e| [e.a, e.b]).collect(),
+            };
             return Ok(Contracted {
                 graph,
                 positions,
@@ -137,6 +144,7 @@ pub fn run_with_progress(
                 iterations: core.iterations,
                 stop: core.stop,
                 kept_iterations,
+                proxy: Some(proxy),
             });
         }
     }
@@ -149,6 +157,7 @@ pub fn run_with_progress(
         iterations: core.iterations,
         stop: core.stop,
         kept_iterations: core.kept_iterations,
+        proxy: None,
     })
 }
 

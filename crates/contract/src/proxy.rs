@@ -11,8 +11,9 @@ use rig_geom::{FastMap, KdTree, Real, Vec3};
 use rig_ir::{MeshGraph, SourceMesh};
 
 /// The proxy graph (positions in the original's normalised frame, re-normalised by
-/// mesh-graph) or `None` when clustering cannot give a usable mesh.
-pub(crate) fn build(g: &MeshGraph, target: usize) -> Option<MeshGraph> {
+/// mesh-graph) and, for every welded vertex, its proxy vertex; `None` when clustering
+/// cannot give a usable mesh.
+pub(crate) fn build(g: &MeshGraph, target: usize) -> Option<(MeshGraph, Vec<u32>)> {
     let v = &g.welded.positions;
     let cell_of = |p: &Vec3, h: Real| -> [i64; 3] { p.map(|c| (c / h).floor() as i64) };
     let count = |h: Real| {
@@ -69,7 +70,10 @@ pub(crate) fn build(g: &MeshGraph, target: usize) -> Option<MeshGraph> {
         ..Default::default()
     };
     let options = mesh_graph::Options { weld_tolerance: 0.0, ..Default::default() };
-    mesh_graph::run(source, &options).ok()
+    let pg = mesh_graph::run(source, &options).ok()?;
+    let of = &pg.welded.vertex_of_source;
+    let vertex_of = cluster.iter().map(|&c| of[c as usize]).collect();
+    Some((pg, vertex_of))
 }
 
 /// Moves every original vertex by the interpolated displacement of the proxy:

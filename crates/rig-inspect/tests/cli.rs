@@ -114,11 +114,12 @@ fn truncated_future_and_foreign_frames_are_refused() {
     rejected(&full[..full.len() / 2], "<stdin>: mesh-graph frame is truncated or corrupt");
     rejected(&full[..5], "frame is truncated");
     let mut future = full.clone();
-    future[4..6].copy_from_slice(&7u16.to_le_bytes());
+    let newer = rig_ir::FORMAT_VERSION + 1;
+    future[4..6].copy_from_slice(&newer.to_le_bytes());
     rejected(
         &future,
         &format!(
-            "format version 7, but this build reads version {} (written by a newer meshrig",
+            "format version {newer}, but this build reads version {} (written by a newer meshrig",
             rig_ir::FORMAT_VERSION
         ),
     );

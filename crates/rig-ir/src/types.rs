@@ -215,6 +215,19 @@ pub struct ContractParams {
     pub by_volume: bool,
 }
 
+/// The simplified mesh a large mesh was contracted on (see `contract --proxy-above`), kept
+/// so that `skeletonize` can collapse it instead of the full mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContractionProxy {
+    /// For every welded vertex, the proxy vertex it was clustered into (`#W`).
+    pub vertex_of: Vec<u32>,
+    /// `#P × 3`: the proxy's contracted positions, in the original's normalised frame.
+    pub contracted: Vec<[Real; 3]>,
+    /// Proxy triangles and graph edges (`a < b`), indices into the proxy vertices.
+    pub triangles: Vec<[u32; 3]>,
+    pub edges: Vec<[u32; 2]>,
+}
+
 /// Output of `contract`: the mesh graph plus the contracted positions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Contracted {
@@ -226,6 +239,8 @@ pub struct Contracted {
     pub stop: StopReason,
     /// With `--keep-iterations`: the positions after each accepted iteration.
     pub kept_iterations: Vec<Vec<[Real; 3]>>,
+    /// The proxy, when contraction ran on one.
+    pub proxy: Option<ContractionProxy>,
 }
 
 /// One joint of the skeleton.

@@ -176,6 +176,32 @@ impl Validate for Contracted {
             }
             finite("kept iteration position", it)?;
         }
+        if let Some(px) = &self.proxy {
+            let m = px.contracted.len();
+            finite("proxy contracted position", &px.contracted)?;
+            if px.vertex_of.len() != n {
+                return Err(ValidationError::LengthMismatch {
+                    what: "proxy vertex_of",
+                    got: px.vertex_of.len(),
+                    expected: n,
+                });
+            }
+            if let Some(index) = px.vertex_of.iter().position(|&v| v as usize >= m) {
+                return Err(ValidationError::IndexOutOfRange {
+                    what: "welded vertex",
+                    index,
+                    target: "proxy vertex",
+                    value: px.vertex_of[index].into(),
+                    len: m,
+                });
+            }
+            in_range("proxy triangle", &px.triangles, "proxy vertex", m)?;
+            for (index, e) in px.edges.iter().enumerate() {
+                if e[0] >= e[1] || e[1] as usize >= m {
+                    return Err(ValidationError::BadEdge { index, a: e[0], b: e[1] });
+                }
+            }
+        }
         Ok(())
     }
 }

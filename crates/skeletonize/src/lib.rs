@@ -3,7 +3,9 @@
 //! 1. merge every edge of the contracted mesh shorter than `short_edge_ratio` × the median
 //!    contracted edge length — its ends are the same control point;
 //! 2. half-edge collapses by shape + sampling cost until no face is left ([`collapse`],
-//!    Au et al. 2008 section 4); every node keeps the welded vertices collapsed into it;
+//!    Au et al. 2008 section 4); every node keeps the welded vertices collapsed into it.
+//!    When `contract` ran on a proxy (large meshes), phases 1 and 2 run on the proxy and
+//!    each proxy vertex carries the welded vertices clustered into it;
 //! 3. embedding: each node moves to the centroid of its vertices' *original* positions
 //!    (the fallback of Au et al.'s refinement); on a closed mesh a centroid outside the
 //!    surface is replaced by the centroid of the contracted positions (inside);
@@ -53,6 +55,9 @@ pub struct Options {
     /// Off by default: against the dev rigs' ground truth it moved joints away (CD-J2B
     /// 0.036 vs 0.027 on webxr_hand_left, 0.086 vs 0.079 on the elephant).
     pub ring_embedding: bool,
+    /// Collapse the full contracted mesh even when `contract` ran on a proxy (slow on
+    /// large meshes: koala_1600k 48 s instead of 1.2 s).
+    pub full_collapse: bool,
     /// Exactly this many joints: from the full curve skeleton, the shortest bone is merged
     /// (child into parent) until the count is reached (replaces chain/spur simplification).
     pub joints: Option<usize>,
@@ -69,6 +74,7 @@ impl Default for Options {
             spur_ratio: 0.5,
             joints: None,
             ring_embedding: false,
+            full_collapse: false,
         }
     }
 }
@@ -97,39 +103,25 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     let (orig, cpos, tris) = (&g.welded.positions, &contracted.positions, &g.welded.triangles);
     let n = orig.len();
 
-    // 1. Short edges.
-    let mut lengths: Vec<Real> =
-        g.edges.iter().map(|e| dist(cpos[e.a as usize], cpos[e.b as usize])).collect();
-    let threshold = if lengths.is_empty() {
-        0.0
-    } else {
-        let mid = lengths.len() / 2;
-        options.short_edge_ratio * *lengths.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
+    // 1. Short edges — on the contraction proxy when there is one (large meshes): its
+    // nodes then carry the welded vertices clustered into them.
+    let proxy = contracted.proxy.as_ref().filter(|_| !options.full_collapse);
+    let (threshold, merges, pos, members, edges, faces) = match proxy {
+        None => {
+            let edges: Vec<[u32; 2]> = g.edges.iter().map(|e| [e.a, e.b]).collect();
+            let p1 = phase1(cpos, &edges, tris, options.short_edge_ratio);
+            let members = p1.members;
+            (p1.threshold, p1.merges, p1.pos, members, p1.edges, p1.faces)
+        }
+        Some(px) => {
+            let p1 = phase1(&px.contracted, &px.edges, &px.triangles, options.short_edge_ratio);
+            let mut members = vec![Vec::new(); p1.members.len()];
+            for (v, &q) in px.vertex_of.iter().enumerate() {
+                members[p1.node_of[q as usize] as usize].push(v as u32);
+            }
+            (p1.threshold, p1.merges, p1.pos, members, p1.edges, p1.faces)
+        }
     };
-    let mut uf = UnionFind::<u32>::new(n);
-    let mut merges = 0;
-    for e in &g.edges {
-        if dist(cpos[e.a as usize], cpos[e.b as usize]) < threshold && uf.union(e.a, e.b) {
-            merges += 1;
-        }
-    }
-    let mut node_of = vec![u32::MAX; n];
-    let mut members: Vec<Vec<u32>> = Vec::new();
-    for v in 0..n {
-        let r = uf.find_mut(v as u32) as usize;
-        if node_of[r] == u32::MAX {
-            node_of[r] = members.len() as u32;
-            members.push(Vec::new());
-        }
-        let id = node_of[r];
-        node_of[v] = id;
-        members[id as usize].push(v as u32);
-    }
-    let pos: Vec<Vec3> =
-        members.iter().map(|m| centroid(m.iter().map(|&v| cpos[v as usize]))).collect();
-    let edges: Vec<[u32; 2]> =
-        g.edges.iter().map(|e| [node_of[e.a as usize], node_of[e.b as usize]]).collect();
-    let faces: Vec<[u32; 3]> = tris.iter().map(|t| t.map(|v| node_of[v as usize])).collect();
 
     // 2. Collapse to a curve.
     let curve = collapse::Complex::new(pos, members, &edges, &faces)
@@ -230,8 +222,16 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         merged_nodes =
             merge_to_count(&mut members, &mut parent_node, &mut removed, &centre, target.min(m));
     } else if !options.keep_curve_skeleton {
-        merged_nodes =
-            simplify(&mut members, &mut parent_node, &mut removed, &centre, orig, &order, options);
+        merged_nodes = simplify(
+            &mut members,
+            &mut parent_node,
+            &mut removed,
+            &centre,
+            orig,
+            &order,
+            options,
+            contracted.proxy.is_some(),
+        );
     }
     let order: Vec<u32> = order.into_iter().filter(|&a| !removed[a as usize]).collect();
 
@@ -479,6 +479,7 @@ fn merge_to_count(
 
 /// Chain merging and spur pruning on the node tree (see the module docs). Returns how many
 /// nodes were merged away.
+#[allow(clippy::too_many_arguments)]
 fn simplify(
     members: &mut [Vec<u32>],
     parent: &mut [u32],
@@ -487,6 +488,7 @@ fn simplify(
     orig: &[Vec3],
     order: &[u32],
     options: &Options,
+    clustered: bool,
 ) -> u64 {
     let m = members.len();
     let cos_max = options.chain_angle.to_radians().cos();
@@ -545,7 +547,10 @@ fn simplify(
                             .sum::<Real>()
                             / members[pu].len().max(1) as Real
                     });
-                    if dist(centre[au], centre[pu]) < options.spur_ratio * r {
+                    // Short spurs; on a proxy also leaves standing for a sliver of the
+                    // surface (under 0.1 % of it: cells cut at the edge of the clustering).
+                    let tiny = clustered && members[au].len() * 1000 < orig.len();
+                    if tiny || dist(centre[au], centre[pu]) < options.spur_ratio * r {
                         let moved = std::mem::take(&mut members[au]);
                         members[pu].extend(moved);
                         radius[pu] = None;
@@ -562,6 +567,55 @@ fn simplify(
             return merged;
         }
     }
+}
+
+/// Phase 1 on one mesh: nodes are the classes of edges shorter than `ratio` × the median
+/// contracted edge length.
+struct Phase1 {
+    threshold: Real,
+    merges: u64,
+    node_of: Vec<u32>,
+    members: Vec<Vec<u32>>,
+    pos: Vec<Vec3>,
+    edges: Vec<[u32; 2]>,
+    faces: Vec<[u32; 3]>,
+}
+
+fn phase1(cpos: &[Vec3], edges: &[[u32; 2]], tris: &[[u32; 3]], ratio: Real) -> Phase1 {
+    let n = cpos.len();
+    let mut lengths: Vec<Real> =
+        edges.iter().map(|e| dist(cpos[e[0] as usize], cpos[e[1] as usize])).collect();
+    let threshold = if lengths.is_empty() {
+        0.0
+    } else {
+        let mid = lengths.len() / 2;
+        ratio * *lengths.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
+    };
+    let mut uf = UnionFind::<u32>::new(n);
+    let mut merges = 0;
+    for e in edges {
+        if dist(cpos[e[0] as usize], cpos[e[1] as usize]) < threshold && uf.union(e[0], e[1]) {
+            merges += 1;
+        }
+    }
+    let mut node_of = vec![u32::MAX; n];
+    let mut members: Vec<Vec<u32>> = Vec::new();
+    for v in 0..n {
+        let r = uf.find_mut(v as u32) as usize;
+        if node_of[r] == u32::MAX {
+            node_of[r] = members.len() as u32;
+            members.push(Vec::new());
+        }
+        let id = node_of[r];
+        node_of[v] = id;
+        members[id as usize].push(v as u32);
+    }
+    let pos: Vec<Vec3> =
+        members.iter().map(|m| centroid(m.iter().map(|&v| cpos[v as usize]))).collect();
+    let node_edges: Vec<[u32; 2]> =
+        edges.iter().map(|e| [node_of[e[0] as usize], node_of[e[1] as usize]]).collect();
+    let faces: Vec<[u32; 3]> = tris.iter().map(|t| t.map(|v| node_of[v as usize])).collect();
+    Phase1 { threshold, merges, node_of, members, pos, edges: node_edges, faces }
 }
 
 fn centroid(points: impl Iterator<Item = Vec3>) -> Vec3 {

@@ -200,3 +200,35 @@ fn horse_has_a_leaf_at_each_hoof_the_nose_and_the_tail() {
         assert!(found, "horse_v1987: no leaf (head or tail) at {name} of its length");
     }
 }
+
+/// Large meshes are skeletonized on the proxy `contract` ran on. Forced here on koala_100k
+/// (50k vertices) with the default 25k-vertex proxy: the four legs and the head of the
+/// direct skeleton keep a leaf nearby (measured: the direct skeleton's second head leaf,
+/// an ear, and a one-vertex spur are lost).
+#[test]
+fn the_proxy_skeleton_keeps_the_direct_skeletons_limbs() {
+    let Some(data) = test_data::shared_data() else { return };
+    let path = data.join("meshes/koala_100k.obj");
+    let source = mesh_io::load_path(&path, None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let direct = contract::run(graph.clone(), &Default::default()).unwrap();
+    let o = contract::Options { proxy_above: 1000, ..Default::default() };
+    let proxied = contract::run(graph, &o).unwrap();
+    assert!(proxied.proxy.is_some() && direct.proxy.is_none());
+    let a = skeletonize::run(direct, &Default::default()).unwrap();
+    let b = skeletonize::run(proxied, &Default::default()).unwrap();
+    rig_ir::encode_frame(&b).unwrap();
+    assert!(b.report.curve_nodes < a.report.curve_nodes * 2, "a proxy-sized curve skeleton");
+    let (la, lb) = (leaves(&a), leaves(&b));
+    let matched = la.iter().filter(|p| lb.iter().any(|q| dist(**p, *q) <= 0.1)).count();
+    eprintln!(
+        "koala_100k: {} direct leaves, {} proxy leaves, {matched} matched",
+        la.len(),
+        lb.len()
+    );
+    assert!(
+        la.len() >= 5 && matched >= 5,
+        "koala_100k on a proxy: only {matched} of {} leaves kept",
+        la.len()
+    );
+}

@@ -178,6 +178,7 @@ pub fn uncontracted(graph: rig_ir::MeshGraph) -> Contracted {
         iterations: Vec::new(),
         stop: StopReason::Skipped,
         kept_iterations: Vec::new(),
+        proxy: None,
     }
 }
 

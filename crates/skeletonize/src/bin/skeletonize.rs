@@ -33,6 +33,10 @@ struct Cli {
     /// skeleton's size the longest bones are split at their middle.
     #[arg(long, value_name = "N")]
     joints: Option<usize>,
+    /// Collapse the full contracted mesh even when `contract` ran on a proxy (large
+    /// meshes; much slower, a little more detail).
+    #[arg(long)]
+    full_collapse: bool,
     /// Move each joint with two or more neighbours to the centre of the boundary rings
     /// between its region and theirs (Au et al.'s refinement; default: region centroids).
     #[arg(long)]
@@ -64,6 +68,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         spur_ratio: cli.spur_ratio,
         joints: cli.joints,
         ring_embedding: cli.ring_embedding,
+        full_collapse: cli.full_collapse,
     };
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;

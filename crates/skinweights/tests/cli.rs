@@ -133,3 +133,24 @@ fn a_skeleton_file_works_on_a_mesh_graph_frame() {
     assert_eq!(rig.skeleton.contracted.stop, rig_ir::StopReason::Skipped);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A real binary glTF: the WebXR hand's skin lists 25 joints with a flat hierarchy (its
+/// convention), which is refused with the roots named; the JSON form with parents works.
+#[test]
+fn a_flat_glb_skin_is_refused_with_its_roots_named() {
+    let Some(data) = test_data::shared_data() else { return };
+    let dir = data.join("rigged/webxr_hand_left");
+    let d = tmp("glb");
+    let m = mesh_io::load_path(&dir.join("webxr_hand_left_bind.obj"), None).unwrap();
+    let frame = rig_ir::encode_frame(&mesh_graph::run(m, &Default::default()).unwrap()).unwrap();
+    let glb = dir.join("left.glb");
+    let (code, err, exists) = run(&d, &frame, &["-q", "--skeleton", glb.to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("left.glb: the skeleton has 25 roots (pinky-finger-tip"), "{err}");
+    assert!(!exists);
+    let json = dir.join("webxr_hand_left_gt.json");
+    let (code, err, exists) = run(&d, &frame, &["-q", "--skeleton", json.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(exists);
+    std::fs::remove_dir_all(&d).unwrap();
+}

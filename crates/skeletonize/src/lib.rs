@@ -42,7 +42,9 @@ pub struct Options {
     pub short_edge_ratio: Real,
     /// Weight of the shape (quadric) cost, w_a in Au et al.
     pub w_shape: Real,
-    /// Weight of the sampling cost, w_b in Au et al.
+    /// Weight of the sampling cost, w_b in Au et al. (their 0.1 let a flat band — the cat's
+    /// joined front legs — collapse along its length; 0.3 keeps a chain into it and scored
+    /// better against the dev rigs' ground truth: elephant CD-J2B 0.066 vs 0.079).
     pub w_sampling: Real,
     /// Keep every node of the curve skeleton (no chain merging, no spur pruning).
     pub keep_curve_skeleton: bool,
@@ -68,7 +70,7 @@ impl Default for Options {
         Options {
             short_edge_ratio: 0.25,
             w_shape: 1.0,
-            w_sampling: 0.1,
+            w_sampling: 0.3,
             keep_curve_skeleton: false,
             chain_angle: 20.0,
             spur_ratio: 0.5,

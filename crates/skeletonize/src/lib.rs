@@ -58,7 +58,7 @@ pub struct Options {
     /// 0.036 vs 0.027 on webxr_hand_left, 0.086 vs 0.079 on the elephant).
     pub ring_embedding: bool,
     /// Collapse the full contracted mesh even when `contract` ran on a proxy (slow on
-    /// large meshes: koala_1600k 48 s instead of 1.2 s).
+    /// large meshes: koala_1600k 45 s instead of 1.2 s).
     pub full_collapse: bool,
     /// Exactly this many joints: from the full curve skeleton, the shortest bone is merged
     /// (child into parent) until the count is reached (replaces chain/spur simplification).

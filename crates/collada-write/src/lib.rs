@@ -14,7 +14,9 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
-use rig_geom::{cross, norm, Real, Vec3};
+use rig_geom::{
+    cross, mat4_mul as mul, mat4_rotation, mat4_translation as translation, norm, Mat4, Real, Vec3,
+};
 use rig_ir::Rig;
 use xml::writer::{EmitterConfig, EventWriter, XmlEvent};
 
@@ -138,31 +140,6 @@ impl Ids {
         }
         id
     }
-}
-
-type Mat4 = [[Real; 4]; 4];
-
-fn translation(t: Vec3) -> Mat4 {
-    [[1.0, 0.0, 0.0, t[0]], [0.0, 1.0, 0.0, t[1]], [0.0, 0.0, 1.0, t[2]], [0.0, 0.0, 0.0, 1.0]]
-}
-
-fn rotation(axis: Vec3, degrees: Real) -> Mat4 {
-    let r = rig_geom::rotation_matrix(axis, degrees.to_radians());
-    let mut m = translation([0.0; 3]);
-    for i in 0..3 {
-        m[i][..3].copy_from_slice(&r[i]);
-    }
-    m
-}
-
-fn mul(a: &Mat4, b: &Mat4) -> Mat4 {
-    let mut m = [[0.0; 4]; 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            m[i][j] = (0..4).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    m
 }
 
 fn push_num(s: &mut String, x: Real) {
@@ -547,7 +524,10 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
                     if i > 0 {
                         out.push(' ');
                     }
-                    let m = mul(&translation(local[k]), &rotation(axis, options.demo_degrees * t));
+                    let m = mul(
+                        &translation(local[k]),
+                        &mat4_rotation(axis, (options.demo_degrees * t).to_radians()),
+                    );
                     push_matrix(&mut out, &m);
                 }
                 let input = format!("{anim}-input");

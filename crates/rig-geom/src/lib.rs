@@ -4,9 +4,11 @@
 
 mod inside;
 mod kdtree;
+mod mat4;
 
 pub use inside::InsideTester;
 pub use kdtree::KdTree;
+pub use mat4::{mat4_mul, mat4_rotation, mat4_scaling, mat4_translation, Mat4, MAT4_IDENTITY};
 
 pub type Real = f64;
 pub type Vec3 = [Real; 3];

@@ -6,7 +6,10 @@
 use std::collections::VecDeque;
 use std::path::Path;
 
-use rig_geom::{Real, Vec3};
+use rig_geom::{
+    mat4_mul as mul, mat4_rotation, mat4_scaling as scaling, mat4_translation as translation, Mat4,
+    Real, Vec3, MAT4_IDENTITY as IDENTITY,
+};
 
 /// One joint as read from a file, before reordering.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,50 +93,13 @@ pub fn from_json(doc: &serde_json::Value) -> Result<Vec<FileJoint>, SkeletonFile
     Ok(out)
 }
 
-type Mat4 = [[Real; 4]; 4];
-
-const IDENTITY: Mat4 =
-    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
-
-fn mul(a: &Mat4, b: &Mat4) -> Mat4 {
-    let mut m = [[0.0; 4]; 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            m[i][j] = (0..4).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    m
-}
-
-fn translation(t: [Real; 3]) -> Mat4 {
-    let mut m = IDENTITY;
-    for i in 0..3 {
-        m[i][3] = t[i];
-    }
-    m
-}
-
-fn scaling(s: [Real; 3]) -> Mat4 {
-    let mut m = IDENTITY;
-    for i in 0..3 {
-        m[i][i] = s[i];
-    }
-    m
-}
-
 /// Rotation by `deg` degrees about `axis` (COLLADA `<rotate>`).
 fn axis_angle(axis: [Real; 3], deg: Real) -> Mat4 {
     let len = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
     if len == 0.0 {
         return IDENTITY;
     }
-    let r =
-        rig_geom::rotation_matrix([axis[0] / len, axis[1] / len, axis[2] / len], deg.to_radians());
-    let mut m = IDENTITY;
-    for i in 0..3 {
-        m[i][..3].copy_from_slice(&r[i]);
-    }
-    m
+    mat4_rotation([axis[0] / len, axis[1] / len, axis[2] / len], deg.to_radians())
 }
 
 /// Rotation by a unit quaternion `[x, y, z, w]` (glTF).

@@ -246,6 +246,16 @@ fn skeleton_summary(s: &mut String, k: &Skeleton) {
     }
 }
 
+/// Joint positions in the normalised frame the renderer draws in.
+fn joint_points(joints: &[rig_ir::Joint], n: rig_ir::Normalization) -> Vec<[f64; 3]> {
+    joints.iter().map(|j| n.to_normalized(j.position)).collect()
+}
+
+/// One `[parent, child]` segment per bone.
+fn bone_segments(joints: &[rig_ir::Joint]) -> Vec<[u32; 2]> {
+    joints.iter().enumerate().filter_map(|(i, j)| j.parent.map(|p| [p, i as u32])).collect()
+}
+
 /// Joints as vertices, bones as `l` lines (user units).
 fn skeleton_obj(k: &Skeleton) -> String {
     let mut s =
@@ -253,10 +263,8 @@ fn skeleton_obj(k: &Skeleton) -> String {
     for j in &k.joints {
         let _ = writeln!(s, "v {} {} {}", j.position[0], j.position[1], j.position[2]);
     }
-    for (i, j) in k.joints.iter().enumerate() {
-        if let Some(p) = j.parent {
-            let _ = writeln!(s, "l {} {}", p + 1, i + 1);
-        }
+    for [p, c] in bone_segments(&k.joints) {
+        let _ = writeln!(s, "l {} {}", p + 1, c + 1);
     }
     s
 }
@@ -431,31 +439,21 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
             region_colors = rig::vertex_colors(r, joint);
             let toward =
                 rig_render::camera_toward(cli.view.unwrap_or(rig_render::View::Front), cli.up);
+            // Posed: the skinned positions; otherwise the welded mesh itself (no copy).
             (posed_verts, joint_pos) = match cli.pose {
                 Some(deg) => {
                     let (v, j) = rig::posed(r, deg, toward);
                     bbox = rig_geom::Aabb::of_points(&v);
                     (v, j)
                 }
-                None => (
-                    w.positions.clone(),
-                    r.skeleton
-                        .joints
-                        .iter()
-                        .map(|j| g.normalization.to_normalized(j.position))
-                        .collect(),
-                ),
+                None => (Vec::new(), joint_points(&r.skeleton.joints, g.normalization)),
             };
-            bones = r
-                .skeleton
-                .joints
-                .iter()
-                .enumerate()
-                .filter_map(|(i, j)| j.parent.map(|p| [p, i as u32]))
-                .collect();
+            let mesh_pos: &[[f64; 3]] =
+                if cli.pose.is_some() { &posed_verts } else { &w.positions };
+            bones = bone_segments(&r.skeleton.joints);
             vec![
                 Layer::ColoredMesh {
-                    positions: &posed_verts,
+                    positions: mesh_pos,
                     triangles: &w.triangles,
                     colors: &region_colors,
                     alpha: 1.0,
@@ -475,14 +473,8 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
             ]
         }
         Frame::Skeleton(k) => {
-            joint_pos =
-                k.joints.iter().map(|j| g.normalization.to_normalized(j.position)).collect();
-            bones = k
-                .joints
-                .iter()
-                .enumerate()
-                .filter_map(|(i, j)| j.parent.map(|p| [p, i as u32]))
-                .collect();
+            joint_pos = joint_points(&k.joints, g.normalization);
+            bones = bone_segments(&k.joints);
             region_colors =
                 k.joint_of_vertex.iter().map(|&j| rig_render::palette(j as usize)).collect();
             vec![

@@ -169,8 +169,7 @@ impl Affine {
 pub fn posed(rig: &Rig, degrees: Real, toward: Vec3) -> (Vec<Vec3>, Vec<Vec3>) {
     let g = &rig.skeleton.contracted.graph;
     let joints = &rig.skeleton.joints;
-    let rest: Vec<Vec3> =
-        joints.iter().map(|j| g.normalization.to_normalized(j.position)).collect();
+    let rest = crate::joint_points(joints, g.normalization);
     let mut first_child = vec![None; joints.len()];
     for (k, j) in joints.iter().enumerate().rev() {
         if let Some(p) = j.parent {

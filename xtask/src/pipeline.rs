@@ -22,6 +22,17 @@ fn extra_for<'a>(extra: &'a [(&'static str, String)], stage: &str) -> Vec<&'a st
     extra.iter().filter(|(s, _)| *s == stage).map(|(_, a)| a.as_str()).collect()
 }
 
+/// Pipeline options handed on to a stage: (our flag, stage, its flag, what the value is —
+/// `None` for a switch).
+const FORWARDED: [(&str, &str, &str, Option<&str>); 6] = [
+    ("--joints", "skeletonize", "--joints", Some("a joint count")),
+    ("--skeleton", "skinweights", "--skeleton", Some("a skeleton file")),
+    ("--distance-to", "skinweights", "--distance-to", Some("joints or bones")),
+    ("--demo-animation", "collada-write", "--demo-animation", None),
+    ("--collada-version", "collada-write", "--version", Some("a COLLADA version")),
+    ("--up-axis", "collada-write", "--up-axis", Some("x, y or z")),
+];
+
 fn parse(args: &[String]) -> Result<Args, String> {
     let mut mesh = None;
     let mut out = None;
@@ -30,35 +41,16 @@ fn parse(args: &[String]) -> Result<Args, String> {
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut value = |what: &str| it.next().cloned().ok_or(format!("{a} needs {what}"));
+        if let Some(&(_, stage, to, what)) = FORWARDED.iter().find(|f| f.0 == a) {
+            extra.push((stage, to.to_string()));
+            if let Some(what) = what {
+                extra.push((stage, value(what)?));
+            }
+            continue;
+        }
         match a.as_str() {
             "-o" | "--output" => out = Some(PathBuf::from(value("a path")?)),
             "--keep" => keep = Some(PathBuf::from(value("a directory")?)),
-            "--joints" => {
-                let n = value("a joint count")?;
-                extra.push(("skeletonize", "--joints".to_string()));
-                extra.push(("skeletonize", n));
-            }
-            "--skeleton" => {
-                let f = value("a skeleton file")?;
-                extra.push(("skinweights", "--skeleton".to_string()));
-                extra.push(("skinweights", f));
-            }
-            "--distance-to" => {
-                let m = value("joints or bones")?;
-                extra.push(("skinweights", "--distance-to".to_string()));
-                extra.push(("skinweights", m));
-            }
-            "--demo-animation" => extra.push(("collada-write", a.clone())),
-            "--collada-version" => {
-                let v = value("a COLLADA version")?;
-                extra.push(("collada-write", "--version".to_string()));
-                extra.push(("collada-write", v));
-            }
-            "--up-axis" => {
-                let v = value("x, y or z")?;
-                extra.push(("collada-write", "--up-axis".to_string()));
-                extra.push(("collada-write", v));
-            }
             s if s.starts_with('-') => return Err(format!("unknown option `{s}`")),
             s if mesh.is_none() => mesh = Some(PathBuf::from(s)),
             s => return Err(format!("unexpected argument `{s}`")),

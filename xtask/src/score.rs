@@ -230,28 +230,7 @@ fn tables_run(ctx: &Ctx, tables: &[&str], data: &Path) -> Result<(), String> {
         println!("\n### whole pipeline, no ground truth\n");
         println!("| mesh | joints | outside | centredness | far_weight_mass | dominant far | islands | max infl | weight sum err | single tree |");
         println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
-        let mut meshes: Vec<PathBuf> = Vec::new();
-        for sub in [
-            "meshes",
-            "rigged/elephant",
-            "rigged/test_animation",
-            "rigged/webxr_hand_left",
-            "rigged/riggedsimple",
-            "rigged/simpleskin",
-        ] {
-            let Ok(rd) = std::fs::read_dir(data.join(sub)) else { continue };
-            for e in rd.flatten() {
-                let p = e.path();
-                let n = p.file_name().unwrap_or_default().to_string_lossy().to_string();
-                if (n.ends_with(".obj") || n.ends_with(".off") || n.ends_with(".ply"))
-                    && !n.contains("1600k")
-                {
-                    meshes.push(p);
-                }
-            }
-        }
-        meshes.sort();
-        for m in meshes {
+        for m in test_data::dev_meshes() {
             let name = m.file_name().unwrap_or_default().to_string_lossy().to_string();
             let dae = ctx.rig(&m, &format!("{name}-nogt"), None, None)?;
             let s = ctx.score(None, &dae, &format!("{name}-nogt"))?;

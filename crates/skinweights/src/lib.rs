@@ -356,9 +356,13 @@ fn compute(
         }
     }
     let graph = Graph::new(positions, &graph_frame.edges);
-    let normals = vertex_normals(positions, &graph_frame.welded.triangles);
-    let tree = KdTree::new(positions);
+    // Built on first use: with our own skeleton every joint has a region to search, and
+    // the facing search is only a fallback for an empty one.
+    let lookup = std::cell::OnceCell::new();
     let facing = |p: Vec3| -> Option<(u32, Real)> {
+        let (tree, normals) = lookup.get_or_init(|| {
+            (KdTree::new(positions), vertex_normals(positions, &graph_frame.welded.triangles))
+        });
         tree.nearest_filtered(p, |v| {
             let v = v as usize;
             dot(normals[v], sub(positions[v], p)) >= 0.0

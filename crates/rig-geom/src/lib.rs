@@ -1,11 +1,13 @@
 //! Geometry kernels shared by the meshrig stages: `[f64; 3]` vector helpers, axis-aligned
-//! bounding boxes and a static 3-D kd-tree (nearest neighbour with a filter, radius
+//! bounding boxes, a static 3-D kd-tree, a CSR graph with Dijkstra (nearest neighbour with a filter, radius
 //! queries). Everything is deterministic: ties are broken by point index.
 
+mod graph;
 mod inside;
 mod kdtree;
 mod mat4;
 
+pub use graph::{Graph, Heap};
 pub use inside::InsideTester;
 pub use kdtree::KdTree;
 pub use mat4::{mat4_mul, mat4_rotation, mat4_scaling, mat4_translation, Mat4, MAT4_IDENTITY};

@@ -201,13 +201,14 @@ fn skeleton_summary(s: &mut String, k: &Skeleton) {
     let r = &k.report;
     let _ = writeln!(
         s,
-        "  skeleton: {} joints from a curve skeleton of {} nodes ({} short-edge merges below {:.2e}, {} half-edge collapses, {} moved inside the surface), {} loop edges cut",
+        "  skeleton: {} joints from a curve skeleton of {} nodes ({} short-edge merges below {:.2e}, {} half-edge collapses, {} moved inside the surface, {} added at separate tips), {} loop edges cut",
         k.joints.len(),
         r.curve_nodes,
         r.short_edge_merges,
         r.short_edge_threshold,
         r.half_edge_collapses,
         r.moved_inside,
+        r.tips_split,
         r.loops_cut.len()
     );
     for cut in &r.loops_cut {

@@ -271,6 +271,8 @@ pub struct SkeletonReport {
     pub merged_nodes: u64,
     /// Nodes whose surface centroid fell outside the closed mesh and were moved inside.
     pub moved_inside: u64,
+    /// Joints added where a leaf's region ended in two or more separate tips.
+    pub tips_split: u64,
     /// Curve-skeleton edges removed to make a tree (joint indices after renumbering are
     /// not stable for removed edges, so these are the two joints' positions, user units).
     pub loops_cut: Vec<[[Real; 3]; 2]>,

@@ -28,11 +28,12 @@
 //!    (off by default: it scored worse against ground truth, see [`Options`]).
 
 mod collapse;
+mod tips;
 
 use std::collections::VecDeque;
 
 use petgraph::unionfind::UnionFind;
-use rig_geom::{dist, InsideTester, Real, Vec3};
+use rig_geom::{dist, Graph, InsideTester, Real, Vec3};
 use rig_ir::{Contracted, Joint, Skeleton, SkeletonReport};
 
 /// Options of the `skeletonize` stage; see `skeletonize --help`.
@@ -60,6 +61,11 @@ pub struct Options {
     /// Collapse the full contracted mesh even when `contract` ran on a proxy (slow on
     /// large meshes: koala_1600k 45 s instead of 1.2 s).
     pub full_collapse: bool,
+    /// Split a leaf whose region holds tips that stand out this far: persistence of the
+    /// geodesic distance from the root, relative to the region's thickness (see `tips`);
+    /// 0 never splits. At 1 the corners of the elephant's flat ear split; at 2 only
+    /// koala_100k's head (snout and ear) and the spot control cage's head do.
+    pub tip_persistence: Real,
     /// Exactly this many joints: from the full curve skeleton, the shortest bone is merged
     /// (child into parent) until the count is reached (replaces chain/spur simplification).
     pub joints: Option<usize>,
@@ -75,6 +81,7 @@ impl Default for Options {
             chain_angle: 20.0,
             spur_ratio: 0.5,
             joints: None,
+            tip_persistence: 2.0,
             ring_embedding: false,
             full_collapse: false,
         }
@@ -96,6 +103,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         ("short-edge-ratio", options.short_edge_ratio),
         ("w-shape", options.w_shape),
         ("w-sampling", options.w_sampling),
+        ("tip-persistence", options.tip_persistence),
     ] {
         if !(value.is_finite() && value >= 0.0) {
             return Err(Error::BadOption { name, value, why: "must be 0 or positive" });
@@ -132,38 +140,22 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
 
     // 3. Embedding on the original surface; 4. region volumes.
     let area = vertex_areas(orig, tris);
-    let mut centre: Vec<Vec3> =
-        curve.members.iter().map(|ms| centroid(ms.iter().map(|&v| orig[v as usize]))).collect();
-    // The centroid of a curved surface patch (an ear, a bent paw) can fall outside a closed
-    // mesh: such a joint moves to the centroid of its vertices' contracted positions, which
-    // medial attraction keeps inside, or else to the inside contracted vertex nearest to it.
+    let inside = contracted.params.by_volume.then(|| InsideTester::new(orig, tris));
     let mut moved_inside = 0u64;
-    if contracted.params.by_volume {
-        let inside = InsideTester::new(orig, tris);
-        for (c, ms) in centre.iter_mut().zip(&curve.members) {
-            if inside.contains(*c) {
-                continue;
-            }
-            let inner = centroid(ms.iter().map(|&v| cpos[v as usize]));
-            let fallback = || {
-                ms.iter()
-                    .map(|&v| cpos[v as usize])
-                    .filter(|&q| inside.contains(q))
-                    .min_by(|a, b| dist(*a, *c).total_cmp(&dist(*b, *c)))
-            };
-            if let Some(q) = Some(inner).filter(|&q| inside.contains(q)).or_else(fallback) {
-                *c = q;
-                moved_inside += 1;
-            }
-        }
-    }
-    let volume: Vec<Real> = curve
+    let mut centre: Vec<Vec3> = curve
+        .members
+        .iter()
+        .map(|ms| {
+            let (c, moved) = place(ms, orig, cpos, inside.as_ref());
+            moved_inside += moved as u64;
+            c
+        })
+        .collect();
+    let mut volume: Vec<Real> = curve
         .members
         .iter()
         .zip(&centre)
-        .map(|(ms, &c)| {
-            ms.iter().map(|&v| area[v as usize] * dist(orig[v as usize], c)).sum::<Real>() / 3.0
-        })
+        .map(|(ms, &c)| region_volume(ms, c, orig, &area))
         .collect();
     let root = (0..m).max_by(|&a, &b| volume[a].total_cmp(&volume[b]).then(b.cmp(&a))).unwrap_or(0);
 
@@ -198,7 +190,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     for l in &mut adj {
         l.sort_unstable();
     }
-    let mut order = Vec::with_capacity(m);
+    let mut order: Vec<u32> = Vec::with_capacity(m);
     let mut parent_node = vec![u32::MAX; m];
     let mut seen = vec![false; m];
     let mut queue = VecDeque::from([root as u32]);
@@ -214,15 +206,16 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         }
     }
     // 6. Simplify: the tree as parent links over nodes; merged nodes hand their members on.
+    // Leaves holding separate tips are split first when an exact count is asked for (the
+    // count then merges the shortest bones), after chain merging and spur pruning otherwise.
     let mut members = curve.members;
     let mut removed = vec![false; m];
     let mut merged_nodes = 0u64;
+    let mut tips_split = 0;
     if let Some(target) = options.joints {
         if target == 0 || target > n {
             return Err(Error::JointCount { asked: target, available: n });
         }
-        merged_nodes =
-            merge_to_count(&mut members, &mut parent_node, &mut removed, &centre, target.min(m));
     } else if !options.keep_curve_skeleton {
         merged_nodes = simplify(
             &mut members,
@@ -235,11 +228,36 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             contracted.proxy.is_some(),
         );
     }
+    if options.tip_persistence > 0.0 && (options.joints.is_some() || !options.keep_curve_skeleton) {
+        let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref() };
+        let graph = Graph::new(orig, g.edges.iter().map(|e| [e.a, e.b]));
+        let mut nodes = Nodes {
+            members: &mut members,
+            parent: &mut parent_node,
+            removed: &mut removed,
+            centre: &mut centre,
+            volume: &mut volume,
+            order: &mut order,
+        };
+        let (added, moved) = split_tips(&mut nodes, &surface, &graph, options.tip_persistence);
+        tips_split = added;
+        moved_inside += moved;
+    }
+    if let Some(target) = options.joints {
+        let alive = members.len();
+        merged_nodes = merge_to_count(
+            &mut members,
+            &mut parent_node,
+            &mut removed,
+            &centre,
+            target.min(alive),
+        );
+    }
     let order: Vec<u32> = order.into_iter().filter(|&a| !removed[a as usize]).collect();
 
     // Joints in BFS order; a node at its parent's position joins the parent.
     let eps = 1e-9;
-    let mut joint_of_node = vec![u32::MAX; m];
+    let mut joint_of_node = vec![u32::MAX; members.len()];
     let mut joints: Vec<Joint> = Vec::new();
     let mut vols: Vec<Real> = Vec::new();
     for &a in &order {
@@ -289,9 +307,141 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         curve_nodes: m as u64,
         merged_nodes,
         moved_inside,
+        tips_split,
         loops_cut,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+/// The surface a skeleton is embedded in (normalised positions).
+struct Surface<'a> {
+    orig: &'a [Vec3],
+    cpos: &'a [Vec3],
+    area: &'a [Real],
+    /// For closed meshes.
+    inside: Option<&'a InsideTester<'a>>,
+}
+
+/// The node tree while it is simplified: parent links over curve nodes (`u32::MAX` for
+/// the root), each node's welded vertices, position and region volume; `order` lists the
+/// nodes parents first.
+struct Nodes<'a> {
+    members: &'a mut Vec<Vec<u32>>,
+    parent: &'a mut Vec<u32>,
+    removed: &'a mut Vec<bool>,
+    centre: &'a mut Vec<Vec3>,
+    volume: &'a mut Vec<Real>,
+    order: &'a mut Vec<u32>,
+}
+
+/// Where a node with these vertices sits: the centroid of their original positions. The
+/// centroid of a curved surface patch (an ear, a bent paw) can fall outside a closed mesh:
+/// then the centroid of their contracted positions, which medial attraction keeps inside,
+/// or else the inside contracted vertex nearest to it. Returns whether it was moved.
+fn place(ms: &[u32], orig: &[Vec3], cpos: &[Vec3], inside: Option<&InsideTester>) -> (Vec3, bool) {
+    let c = centroid(ms.iter().map(|&v| orig[v as usize]));
+    let Some(inside) = inside.filter(|t| !t.contains(c)) else { return (c, false) };
+    let inner = centroid(ms.iter().map(|&v| cpos[v as usize]));
+    let fallback = || {
+        ms.iter()
+            .map(|&v| cpos[v as usize])
+            .filter(|&q| inside.contains(q))
+            .min_by(|a, b| dist(*a, c).total_cmp(&dist(*b, c)))
+    };
+    match Some(inner).filter(|&q| inside.contains(q)).or_else(fallback) {
+        Some(q) => (q, true),
+        None => (c, false),
+    }
+}
+
+/// A region's volume, estimated as Σ (vertex area × distance to the joint) / 3.
+fn region_volume(ms: &[u32], c: Vec3, orig: &[Vec3], area: &[Real]) -> Real {
+    ms.iter().map(|&v| area[v as usize] * dist(orig[v as usize], c)).sum::<Real>() / 3.0
+}
+
+/// Splits every leaf whose region holds two or more separate tips ([`tips`]): the leaf
+/// keeps the shared stem and gets one child per tip. A tip is separate when its
+/// persistence is at least `ratio` × the region's thickness (the median distance of its
+/// vertices from their contracted, near-medial positions). Returns the nodes added and how
+/// many of them were moved inside.
+fn split_tips(nodes: &mut Nodes, surface: &Surface, graph: &Graph, ratio: Real) -> (u64, u64) {
+    let m = nodes.members.len();
+    let mut has_child = vec![false; m];
+    for a in 0..m {
+        if !nodes.removed[a] && nodes.parent[a] != u32::MAX {
+            has_child[nodes.parent[a] as usize] = true;
+        }
+    }
+    let leaves: Vec<u32> = nodes
+        .order
+        .iter()
+        .copied()
+        .filter(|&a| {
+            let a = a as usize;
+            !nodes.removed[a] && nodes.parent[a] != u32::MAX && !has_child[a]
+        })
+        .collect();
+    // Height: geodesic distance from the surface vertex nearest the root joint.
+    let Some(root) = (0..m).find(|&a| !nodes.removed[a] && nodes.parent[a] == u32::MAX) else {
+        return (0, 0);
+    };
+    let c = nodes.centre[root];
+    let Some(source) = (0..surface.orig.len() as u32).min_by(|&a, &b| {
+        dist(surface.orig[a as usize], c).total_cmp(&dist(surface.orig[b as usize], c))
+    }) else {
+        return (0, 0);
+    };
+    let mut height = vec![0.0; surface.orig.len()];
+    graph.distances(&[(source, 0.0)], &mut height, &mut rig_geom::Heap::default());
+    for h in &mut height {
+        if !h.is_finite() {
+            *h = 0.0;
+        }
+    }
+    let mut local = vec![u32::MAX; surface.orig.len()];
+    let (mut added, mut moved) = (0, 0);
+    let place = |ms: &[u32]| place(ms, surface.orig, surface.cpos, surface.inside);
+    for a in leaves {
+        let au = a as usize;
+        let mut thickness: Vec<Real> = nodes.members[au]
+            .iter()
+            .map(|&v| dist(surface.orig[v as usize], surface.cpos[v as usize]))
+            .collect();
+        if thickness.is_empty() {
+            continue;
+        }
+        let mid = thickness.len() / 2;
+        let r = *thickness.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
+        // A tube of radius r capped above the saddle: at least a hemisphere's area.
+        let t = tips::Thresholds {
+            min_persistence: ratio * r,
+            min_area: 2.0 * std::f64::consts::PI * r * r,
+        };
+        let region = &nodes.members[au];
+        let Some(split) = tips::split_region(region, graph, &height, surface.area, &mut local, t)
+        else {
+            continue;
+        };
+        let at = nodes.order.iter().position(|&x| x == a).unwrap() + 1;
+        let mut new_nodes = Vec::new();
+        for part in split.parts {
+            let (c, was_moved) = place(&part);
+            moved += was_moved as u64;
+            new_nodes.push(nodes.members.len() as u32);
+            nodes.volume.push(region_volume(&part, c, surface.orig, surface.area));
+            nodes.centre.push(c);
+            nodes.members.push(part);
+            nodes.parent.push(a);
+            nodes.removed.push(false);
+            added += 1;
+        }
+        let (c, _) = place(&split.stem);
+        nodes.volume[au] = region_volume(&split.stem, c, surface.orig, surface.area);
+        nodes.centre[au] = c;
+        nodes.members[au] = split.stem;
+        nodes.order.splice(at..at, new_nodes);
+    }
+    (added, moved)
 }
 
 /// Au et al.'s embedding refinement: a joint with two or more tree neighbours moves to

@@ -156,35 +156,10 @@ fn horse_has_a_leaf_at_each_hoof_the_nose_and_the_tail() {
     let long = if ext[0] > ext[1] { 0 } else { 1 };
     let low: Vec<bool> = p.iter().map(|q| q[up] < b.min[up] + 0.1 * ext[up]).collect();
     // Hooves: connected pieces of the low vertices.
-    let mut piece = vec![usize::MAX; p.len()];
-    let mut hooves: Vec<Vec<usize>> = Vec::new();
-    for v in 0..p.len() {
-        if !low[v] || piece[v] != usize::MAX {
-            continue;
-        }
-        let mut stack = vec![v];
-        piece[v] = hooves.len();
-        let mut members = Vec::new();
-        while let Some(a) = stack.pop() {
-            members.push(a);
-            for &(w, _) in &adj[a] {
-                if low[w] && piece[w] == usize::MAX {
-                    piece[w] = hooves.len();
-                    stack.push(w);
-                }
-            }
-        }
-        hooves.push(members);
-    }
+    let hooves = pieces(&adj, &low);
     assert_eq!(hooves.len(), 4, "the mesh test should find four hooves");
-    let tips: Vec<(String, Vec3)> = hooves
-        .iter()
-        .enumerate()
-        .map(|(k, m)| {
-            let c = m.iter().fold([0.0; 3], |acc, &v| rig_geom::add(acc, p[v]));
-            (format!("hoof {}", k + 1), rig_geom::scale(c, 1.0 / m.len() as Real))
-        })
-        .collect();
+    let tips: Vec<(String, Vec3)> =
+        hooves.iter().enumerate().map(|(k, m)| (format!("hoof {}", k + 1), mean(p, m))).collect();
     let leaves = leaves(&s);
     let used = assert_each_tip_has_its_own_leaf("horse_v1987", &tips, &leaves, 0.12);
     // Head and tail: a further leaf in the last 15 % of the length at each end, above the
@@ -231,4 +206,117 @@ fn the_proxy_skeleton_keeps_the_direct_skeletons_limbs() {
         "koala_100k on a proxy: only {matched} of {} leaves kept",
         la.len()
     );
+}
+
+/// Connected pieces (over mesh edges) of the vertices `keep` selects.
+fn pieces(adj: &[Vec<(usize, Real)>], keep: &[bool]) -> Vec<Vec<usize>> {
+    let mut piece = vec![usize::MAX; keep.len()];
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for v in 0..keep.len() {
+        if !keep[v] || piece[v] != usize::MAX {
+            continue;
+        }
+        let mut stack = vec![v];
+        piece[v] = out.len();
+        let mut members = Vec::new();
+        while let Some(a) = stack.pop() {
+            members.push(a);
+            for &(w, _) in &adj[a] {
+                if keep[w] && piece[w] == usize::MAX {
+                    piece[w] = out.len();
+                    stack.push(w);
+                }
+            }
+        }
+        out.push(members);
+    }
+    out
+}
+
+fn mean(p: &[Vec3], members: &[usize]) -> Vec3 {
+    let c = members.iter().fold([0.0; 3], |acc, &v| rig_geom::add(acc, p[v]));
+    rig_geom::scale(c, 1.0 / members.len() as Real)
+}
+
+/// The stretching cat stands on y. Its front legs lie side by side on the ground and touch
+/// along their length (one piece of the lowest 3 % of the surface, one cross-section loop
+/// from elbow to paws), so they are one limb to a curve skeleton: the test asks for a leaf
+/// at each hind paw, at the far end of the joined front legs, at the tail tip and on the
+/// head.
+#[test]
+fn cat_lowres_has_a_leaf_at_each_hind_paw_the_front_paws_the_tail_and_the_head() {
+    let s = skeleton_of(&test_data::fixture("cat_lowres.obj"));
+    let adj = adjacency(&s);
+    let p = &s.contracted.graph.welded.positions;
+    let b = rig_geom::Aabb::of_points(p);
+    let ext = rig_geom::sub(b.max, b.min);
+    let low: Vec<bool> = p.iter().map(|q| q[1] < b.min[1] + 0.03 * ext[1]).collect();
+    let mut ground = pieces(&adj, &low);
+    ground.sort_by_key(|m| std::cmp::Reverse(m.len()));
+    assert_eq!(
+        ground.len(),
+        3,
+        "the mesh test should find the joined front legs and two hind paws"
+    );
+    let front = &ground[0];
+    assert!(mean(p, front)[0] < 0.0 && ground[1..].iter().all(|m| mean(p, m)[0] > 0.0));
+    // The far end of the front legs: their vertex farthest from the hind paws.
+    let hind = rig_geom::scale(rig_geom::add(mean(p, &ground[1]), mean(p, &ground[2])), 0.5);
+    let paws = front
+        .iter()
+        .map(|&v| p[v])
+        .max_by(|a, c| dist(*a, hind).total_cmp(&dist(*c, hind)))
+        .unwrap();
+    let tail = *p.iter().max_by(|a, c| a[1].total_cmp(&c[1])).unwrap();
+    let tips = vec![
+        ("hind paw 1".to_string(), mean(p, &ground[1])),
+        ("hind paw 2".to_string(), mean(p, &ground[2])),
+        ("front paws".to_string(), paws),
+        ("tail tip".to_string(), tail),
+    ];
+    let leaves = leaves(&s);
+    let used = assert_each_tip_has_its_own_leaf("cat_lowres", &tips, &leaves, 0.1);
+    // Head: another leaf in the front half, above the front legs.
+    let head = leaves.iter().enumerate().any(|(l, q)| {
+        !used[l] && q[0] < (b.min[0] + b.max[0]) / 2.0 && q[1] > b.min[1] + 0.25 * ext[1]
+    });
+    assert!(head, "cat_lowres: no leaf on the head");
+}
+
+/// koala_100k's collapse leaves one chain into the head, whose region holds the snout and
+/// the right ear: splitting the leaf at its separate tips gives the ear its own leaf (the
+/// ears are the two pieces of the top 5 % of the surface).
+#[test]
+fn a_leaf_region_with_two_separate_tips_is_split() {
+    let Some(data) = test_data::shared_data() else { return };
+    let source = mesh_io::load_path(&data.join("meshes/koala_100k.obj"), None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    let off = skeletonize::Options { tip_persistence: 0.0, ..Default::default() };
+    let plain = skeletonize::run(contracted.clone(), &off).unwrap();
+    let s = skeletonize::run(contracted, &Default::default()).unwrap();
+    assert!(s.report.tips_split >= 2 && plain.report.tips_split == 0);
+    assert_eq!(s.joints.len() as u64, plain.joints.len() as u64 + s.report.tips_split);
+    let adj = adjacency(&s);
+    let p = &s.contracted.graph.welded.positions;
+    let b = rig_geom::Aabb::of_points(p);
+    let top: Vec<bool> = p.iter().map(|q| q[1] > b.max[1] - 0.05 * (b.max[1] - b.min[1])).collect();
+    let ears: Vec<Vec3> = pieces(&adj, &top).iter().map(|m| mean(p, m)).collect();
+    assert_eq!(ears.len(), 2, "the mesh test should find two ears");
+    let nearest = |leaves: &[Vec3], e: Vec3| {
+        leaves.iter().map(|&q| dist(q, e)).fold(Real::INFINITY, Real::min)
+    };
+    let (with, without) = (leaves(&s), leaves(&plain));
+    let gained = ears
+        .iter()
+        .filter(|&&e| {
+            let (a, z) = (nearest(&with, e), nearest(&without, e));
+            eprintln!("koala_100k: ear leaf at {a:.3} split, {z:.3} unsplit");
+            a < 0.06 && z > 0.1
+        })
+        .count();
+    assert!(gained >= 1, "splitting should give an ear its own leaf");
+    // Every leaf of the plain skeleton but the split one is still there.
+    let kept = without.iter().filter(|q| with.iter().any(|w| dist(**q, *w) < 1e-9)).count();
+    assert_eq!(kept, without.len() - 1);
 }

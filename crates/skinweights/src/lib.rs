@@ -22,16 +22,14 @@
 //! nearest vertex is the nearest one whose normal faces away from the point (the point is
 //! behind the surface there), and each joint's region becomes the vertices it dominates.
 
-mod geodesic;
 pub mod skeleton_file;
 
-use rig_geom::{add, cross, dist, dist2, dot, scale, sub, Aabb, KdTree, Real, Vec3};
+use rig_geom::{add, cross, dist, dist2, dot, scale, sub, Aabb, Graph, Heap, KdTree, Real, Vec3};
 use rig_ir::{
     Contracted, DistanceTo, Influence, Joint, Rig, Skeleton, SkeletonReport, SkinParams,
     SkinReport, StopReason,
 };
 
-pub use geodesic::{Graph, Heap};
 pub use skeleton_file::{FileJoint, SkeletonFileError};
 
 /// Options of the `skinweights` stage; see `skinweights --help`.
@@ -355,7 +353,7 @@ fn compute(
             children[p as usize].push(k);
         }
     }
-    let graph = Graph::new(positions, &graph_frame.edges);
+    let graph = Graph::new(positions, graph_frame.edges.iter().map(|e| [e.a, e.b]));
     // Built on first use: with our own skeleton every joint has a region to search, and
     // the facing search is only a fallback for an empty one.
     let lookup = std::cell::OnceCell::new();
@@ -475,7 +473,11 @@ pub fn distances_to_joint(skeleton: &Skeleton, k: usize, mode: DistanceTo) -> Ve
     };
     let seeds = seeds_of(k, &centre, &children, positions, Some(&regions), &nearest, mode);
     let mut out = vec![0.0; positions.len()];
-    Graph::new(positions, &g.edges).distances(&seeds, &mut out, &mut Heap::default());
+    Graph::new(positions, g.edges.iter().map(|e| [e.a, e.b])).distances(
+        &seeds,
+        &mut out,
+        &mut Heap::default(),
+    );
     out
 }
 

@@ -47,6 +47,11 @@ struct Cli {
     /// Prune a leaf closer to its parent than this × the parent's region radius.
     #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().spur_ratio)]
     spur_ratio: f64,
+    /// Split a leaf whose region ends in separate tips (two extremities left on one
+    /// chain): a tip counts when it stands out by this × the region's thickness in
+    /// geodesic distance from the root, over at least a hemisphere's area. 0: never.
+    #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().tip_persistence)]
+    tip_persistence: f64,
 }
 
 fn main() -> ExitCode {
@@ -69,16 +74,18 @@ fn run(cli: Cli) -> Result<(), CliError> {
         joints: cli.joints,
         ring_embedding: cli.ring_embedding,
         full_collapse: cli.full_collapse,
+        tip_persistence: cli.tip_persistence,
     };
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;
     log.info(format_args!(
-        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away, {} moved inside the surface), {} loop edges cut",
+        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away, {} moved inside the surface, {} added at separate tips), {} loop edges cut",
         r.short_edge_merges,
         r.half_edge_collapses,
         r.curve_nodes,
         r.merged_nodes,
         r.moved_inside,
+        r.tips_split,
         r.loops_cut.len()
     ));
     let size = stage_cli::write_frame(cli.io.output.as_deref(), &s)?;

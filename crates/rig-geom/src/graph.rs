@@ -1,12 +1,12 @@
-//! Shortest paths on the mesh graph E: CSR adjacency and a multi-source Dijkstra.
+//! Shortest paths on an undirected graph with Euclidean edge lengths (meshrig's mesh graph
+//! E): CSR adjacency and a multi-source Dijkstra.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use rig_geom::{dist, Real, Vec3};
-use rig_ir::GraphEdge;
+use crate::{dist, Real, Vec3};
 
-/// The undirected graph E with Euclidean edge lengths, in CSR form.
+/// An undirected graph with Euclidean edge lengths, in CSR form.
 #[derive(Debug)]
 pub struct Graph {
     offsets: Vec<u32>,
@@ -15,12 +15,18 @@ pub struct Graph {
 }
 
 impl Graph {
-    pub fn new(positions: &[Vec3], edges: &[GraphEdge]) -> Graph {
+    /// The graph over `positions` with the given edges (`[a, b]`, each listed once).
+    pub fn new<E>(positions: &[Vec3], edges: E) -> Graph
+    where
+        E: IntoIterator<Item = [u32; 2]>,
+        E::IntoIter: Clone,
+    {
         let n = positions.len();
+        let edges = edges.into_iter();
         let mut degree = vec![0u32; n + 1];
-        for e in edges {
-            degree[e.a as usize + 1] += 1;
-            degree[e.b as usize + 1] += 1;
+        for [a, b] in edges.clone() {
+            degree[a as usize + 1] += 1;
+            degree[b as usize + 1] += 1;
         }
         for i in 0..n {
             degree[i + 1] += degree[i];
@@ -29,9 +35,9 @@ impl Graph {
         let mut fill = offsets.clone();
         let mut targets = vec![0u32; offsets[n] as usize];
         let mut lengths = vec![0.0; offsets[n] as usize];
-        for e in edges {
-            let l = dist(positions[e.a as usize], positions[e.b as usize]);
-            for (from, to) in [(e.a, e.b), (e.b, e.a)] {
+        for [a, b] in edges {
+            let l = dist(positions[a as usize], positions[b as usize]);
+            for (from, to) in [(a, b), (b, a)] {
                 let slot = fill[from as usize] as usize;
                 targets[slot] = to;
                 lengths[slot] = l;
@@ -47,6 +53,12 @@ impl Graph {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// The neighbours of `v` with the lengths of the edges to them.
+    pub fn neighbours(&self, v: u32) -> impl Iterator<Item = (u32, Real)> + '_ {
+        let (a, b) = (self.offsets[v as usize] as usize, self.offsets[v as usize + 1] as usize);
+        self.targets[a..b].iter().copied().zip(self.lengths[a..b].iter().copied())
     }
 
     /// Distances from the nearest seed `(vertex, initial distance)` to every vertex
@@ -105,14 +117,11 @@ impl Ord for Entry {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rig_ir::EdgeKind;
 
     #[test]
     fn path_graph_distances_add_up_and_respect_seed_offsets() {
         let p: Vec<Vec3> = (0..5).map(|i| [i as Real, 0.0, 0.0]).collect();
-        let edges: Vec<GraphEdge> =
-            (0..4).map(|i| GraphEdge { a: i, b: i + 1, kind: EdgeKind::Mesh }).collect();
-        let g = Graph::new(&p, &edges);
+        let g = Graph::new(&p, (0..4).map(|i| [i, i + 1]));
         let mut out = vec![0.0; 5];
         let mut heap = Heap::default();
         g.distances(&[(0, 0.5)], &mut out, &mut heap);
@@ -124,7 +133,7 @@ mod tests {
     #[test]
     fn unreachable_vertices_stay_infinite() {
         let p: Vec<Vec3> = (0..3).map(|i| [i as Real, 0.0, 0.0]).collect();
-        let g = Graph::new(&p, &[GraphEdge { a: 0, b: 1, kind: EdgeKind::Mesh }]);
+        let g = Graph::new(&p, [[0, 1]]);
         let mut out = vec![0.0; 3];
         g.distances(&[(1, 0.0)], &mut out, &mut Heap::default());
         assert_eq!(out[0], 1.0);

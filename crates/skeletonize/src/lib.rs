@@ -18,9 +18,10 @@
 //! 6. unless `keep_curve_skeleton`: a joint with one child whose two bones bend less than
 //!    `chain_angle` is merged away (its vertices go to the nearer of its neighbours), and a
 //!    leaf closer to its parent than `spur_ratio` × the parent's region radius is merged
-//!    into the parent.
+//!    into the parent; then a leaf whose region ends in two or more separate tips gets a
+//!    child per tip (module `tips`, `tip_persistence`).
 //!
-//! `--joints N` merges the shortest bones (child into parent) down to N; above the curve
+//! `--joints N` splits leaves at separate tips first, then merges the shortest bones (child into parent) down to N; above the curve
 //! skeleton's size it splits the longest bones at their middle instead.
 //!
 //! 7. with `ring_embedding`, Au et al.'s refinement: a joint with two or more neighbours
@@ -359,7 +360,7 @@ fn region_volume(ms: &[u32], c: Vec3, orig: &[Vec3], area: &[Real]) -> Real {
     ms.iter().map(|&v| area[v as usize] * dist(orig[v as usize], c)).sum::<Real>() / 3.0
 }
 
-/// Splits every leaf whose region holds two or more separate tips ([`tips`]): the leaf
+/// Splits every leaf whose region holds two or more separate tips (module `tips`): the leaf
 /// keeps the shared stem and gets one child per tip. A tip is separate when its
 /// persistence is at least `ratio` × the region's thickness (the median distance of its
 /// vertices from their contracted, near-medial positions). Returns the nodes added and how

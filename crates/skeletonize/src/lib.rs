@@ -113,6 +113,9 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     let g = &contracted.graph;
     let (orig, cpos, tris) = (&g.welded.positions, &contracted.positions, &g.welded.triangles);
     let n = orig.len();
+    if let Some(target) = options.joints.filter(|&t| t == 0 || t > n) {
+        return Err(Error::JointCount { asked: target, available: n });
+    }
 
     // 1. Short edges — on the contraction proxy when there is one (large meshes): its
     // nodes then carry the welded vertices clustered into them.
@@ -142,22 +145,19 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     // 3. Embedding on the original surface; 4. region volumes.
     let area = vertex_areas(orig, tris);
     let inside = contracted.params.by_volume.then(|| InsideTester::new(orig, tris));
+    let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref() };
     let mut moved_inside = 0u64;
-    let mut centre: Vec<Vec3> = curve
+    let centre: Vec<Vec3> = curve
         .members
         .iter()
         .map(|ms| {
-            let (c, moved) = place(ms, orig, cpos, inside.as_ref());
+            let (c, moved) = surface.place(ms);
             moved_inside += moved as u64;
             c
         })
         .collect();
-    let mut volume: Vec<Real> = curve
-        .members
-        .iter()
-        .zip(&centre)
-        .map(|(ms, &c)| region_volume(ms, c, orig, &area))
-        .collect();
+    let volume: Vec<Real> =
+        curve.members.iter().zip(&centre).map(|(ms, &c)| surface.volume(ms, c)).collect();
     let root = (0..m).max_by(|&a, &b| volume[a].total_cmp(&volume[b]).then(b.cmp(&a))).unwrap_or(0);
 
     // 5. Tree: maximum spanning tree by importance, BFS order from the root.
@@ -209,51 +209,26 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     // 6. Simplify: the tree as parent links over nodes; merged nodes hand their members on.
     // Leaves holding separate tips are split first when an exact count is asked for (the
     // count then merges the shortest bones), after chain merging and spur pruning otherwise.
-    let mut members = curve.members;
-    let mut removed = vec![false; m];
+    let removed = vec![false; m];
+    let mut nodes =
+        Nodes { members: curve.members, parent: parent_node, removed, centre, volume, order };
     let mut merged_nodes = 0u64;
     let mut tips_split = 0;
-    if let Some(target) = options.joints {
-        if target == 0 || target > n {
-            return Err(Error::JointCount { asked: target, available: n });
-        }
-    } else if !options.keep_curve_skeleton {
-        merged_nodes = simplify(
-            &mut members,
-            &mut parent_node,
-            &mut removed,
-            &centre,
-            orig,
-            &order,
-            options,
-            contracted.proxy.is_some(),
-        );
+    if options.joints.is_none() && !options.keep_curve_skeleton {
+        merged_nodes = simplify(&mut nodes, orig, options, contracted.proxy.is_some());
     }
     if options.tip_persistence > 0.0 && (options.joints.is_some() || !options.keep_curve_skeleton) {
-        let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref() };
         let graph = Graph::new(orig, g.edges.iter().map(|e| [e.a, e.b]));
-        let mut nodes = Nodes {
-            members: &mut members,
-            parent: &mut parent_node,
-            removed: &mut removed,
-            centre: &mut centre,
-            volume: &mut volume,
-            order: &mut order,
-        };
-        let (added, moved) = split_tips(&mut nodes, &surface, &graph, options.tip_persistence);
+        let (added, moved) =
+            split_tips(&mut nodes, &surface, &graph, root as u32, options.tip_persistence);
         tips_split = added;
         moved_inside += moved;
     }
     if let Some(target) = options.joints {
-        let alive = members.len();
-        merged_nodes = merge_to_count(
-            &mut members,
-            &mut parent_node,
-            &mut removed,
-            &centre,
-            target.min(alive),
-        );
+        let alive = nodes.members.len();
+        merged_nodes = merge_to_count(&mut nodes, target.min(alive));
     }
+    let Nodes { members, parent: parent_node, removed, centre, volume, order } = nodes;
     let order: Vec<u32> = order.into_iter().filter(|&a| !removed[a as usize]).collect();
 
     // Joints in BFS order; a node at its parent's position joins the parent.
@@ -323,41 +298,45 @@ struct Surface<'a> {
     inside: Option<&'a InsideTester<'a>>,
 }
 
-/// The node tree while it is simplified: parent links over curve nodes (`u32::MAX` for
-/// the root), each node's welded vertices, position and region volume; `order` lists the
-/// nodes parents first.
-struct Nodes<'a> {
-    members: &'a mut Vec<Vec<u32>>,
-    parent: &'a mut Vec<u32>,
-    removed: &'a mut Vec<bool>,
-    centre: &'a mut Vec<Vec3>,
-    volume: &'a mut Vec<Real>,
-    order: &'a mut Vec<u32>,
-}
+impl Surface<'_> {
+    /// Where a node with these vertices sits: the centroid of their original positions.
+    /// The centroid of a curved surface patch (an ear, a bent paw) can fall outside a
+    /// closed mesh: then the centroid of their contracted positions, which medial
+    /// attraction keeps inside, or else the inside contracted vertex nearest to it.
+    /// Returns whether it was moved.
+    fn place(&self, ms: &[u32]) -> (Vec3, bool) {
+        let c = centroid(ms.iter().map(|&v| self.orig[v as usize]));
+        let Some(inside) = self.inside.filter(|t| !t.contains(c)) else { return (c, false) };
+        let inner = centroid(ms.iter().map(|&v| self.cpos[v as usize]));
+        let fallback = || {
+            ms.iter()
+                .map(|&v| self.cpos[v as usize])
+                .filter(|&q| inside.contains(q))
+                .min_by(|a, b| dist(*a, c).total_cmp(&dist(*b, c)))
+        };
+        match Some(inner).filter(|&q| inside.contains(q)).or_else(fallback) {
+            Some(q) => (q, true),
+            None => (c, false),
+        }
+    }
 
-/// Where a node with these vertices sits: the centroid of their original positions. The
-/// centroid of a curved surface patch (an ear, a bent paw) can fall outside a closed mesh:
-/// then the centroid of their contracted positions, which medial attraction keeps inside,
-/// or else the inside contracted vertex nearest to it. Returns whether it was moved.
-fn place(ms: &[u32], orig: &[Vec3], cpos: &[Vec3], inside: Option<&InsideTester>) -> (Vec3, bool) {
-    let c = centroid(ms.iter().map(|&v| orig[v as usize]));
-    let Some(inside) = inside.filter(|t| !t.contains(c)) else { return (c, false) };
-    let inner = centroid(ms.iter().map(|&v| cpos[v as usize]));
-    let fallback = || {
-        ms.iter()
-            .map(|&v| cpos[v as usize])
-            .filter(|&q| inside.contains(q))
-            .min_by(|a, b| dist(*a, c).total_cmp(&dist(*b, c)))
-    };
-    match Some(inner).filter(|&q| inside.contains(q)).or_else(fallback) {
-        Some(q) => (q, true),
-        None => (c, false),
+    /// A region's volume, estimated as Σ (vertex area × distance to the joint) / 3.
+    fn volume(&self, ms: &[u32], c: Vec3) -> Real {
+        ms.iter().map(|&v| self.area[v as usize] * dist(self.orig[v as usize], c)).sum::<Real>()
+            / 3.0
     }
 }
 
-/// A region's volume, estimated as Σ (vertex area × distance to the joint) / 3.
-fn region_volume(ms: &[u32], c: Vec3, orig: &[Vec3], area: &[Real]) -> Real {
-    ms.iter().map(|&v| area[v as usize] * dist(orig[v as usize], c)).sum::<Real>() / 3.0
+/// The node tree while it is simplified: parent links over curve nodes (`u32::MAX` for
+/// the root), each node's welded vertices, position and region volume, and which nodes
+/// were merged away; `order` lists the nodes parents first.
+struct Nodes {
+    members: Vec<Vec<u32>>,
+    parent: Vec<u32>,
+    removed: Vec<bool>,
+    centre: Vec<Vec3>,
+    volume: Vec<Real>,
+    order: Vec<u32>,
 }
 
 /// Splits every leaf whose region holds two or more separate tips (module `tips`): the leaf
@@ -365,7 +344,13 @@ fn region_volume(ms: &[u32], c: Vec3, orig: &[Vec3], area: &[Real]) -> Real {
 /// persistence is at least `ratio` × the region's thickness (the median distance of its
 /// vertices from their contracted, near-medial positions). Returns the nodes added and how
 /// many of them were moved inside.
-fn split_tips(nodes: &mut Nodes, surface: &Surface, graph: &Graph, ratio: Real) -> (u64, u64) {
+fn split_tips(
+    nodes: &mut Nodes,
+    surface: &Surface,
+    graph: &Graph,
+    root: u32,
+    ratio: Real,
+) -> (u64, u64) {
     let m = nodes.members.len();
     let mut has_child = vec![false; m];
     for a in 0..m {
@@ -383,10 +368,7 @@ fn split_tips(nodes: &mut Nodes, surface: &Surface, graph: &Graph, ratio: Real) 
         })
         .collect();
     // Height: geodesic distance from the surface vertex nearest the root joint.
-    let Some(root) = (0..m).find(|&a| !nodes.removed[a] && nodes.parent[a] == u32::MAX) else {
-        return (0, 0);
-    };
-    let c = nodes.centre[root];
+    let c = nodes.centre[root as usize];
     let Some(source) = (0..surface.orig.len() as u32).min_by(|&a, &b| {
         dist(surface.orig[a as usize], c).total_cmp(&dist(surface.orig[b as usize], c))
     }) else {
@@ -401,7 +383,6 @@ fn split_tips(nodes: &mut Nodes, surface: &Surface, graph: &Graph, ratio: Real) 
     }
     let mut local = vec![u32::MAX; surface.orig.len()];
     let (mut added, mut moved) = (0, 0);
-    let place = |ms: &[u32]| place(ms, surface.orig, surface.cpos, surface.inside);
     for a in leaves {
         let au = a as usize;
         let mut thickness: Vec<Real> = nodes.members[au]
@@ -426,18 +407,18 @@ fn split_tips(nodes: &mut Nodes, surface: &Surface, graph: &Graph, ratio: Real) 
         let at = nodes.order.iter().position(|&x| x == a).unwrap() + 1;
         let mut new_nodes = Vec::new();
         for part in split.parts {
-            let (c, was_moved) = place(&part);
+            let (c, was_moved) = surface.place(&part);
             moved += was_moved as u64;
             new_nodes.push(nodes.members.len() as u32);
-            nodes.volume.push(region_volume(&part, c, surface.orig, surface.area));
+            nodes.volume.push(surface.volume(&part, c));
             nodes.centre.push(c);
             nodes.members.push(part);
             nodes.parent.push(a);
             nodes.removed.push(false);
             added += 1;
         }
-        let (c, _) = place(&split.stem);
-        nodes.volume[au] = region_volume(&split.stem, c, surface.orig, surface.area);
+        let (c, _) = surface.place(&split.stem);
+        nodes.volume[au] = surface.volume(&split.stem, c);
         nodes.centre[au] = c;
         nodes.members[au] = split.stem;
         nodes.order.splice(at..at, new_nodes);
@@ -591,13 +572,8 @@ fn split_to_count(
 
 /// Merges the node with the shortest bone into its parent until `target` nodes remain.
 /// Returns how many nodes were merged away.
-fn merge_to_count(
-    members: &mut [Vec<u32>],
-    parent: &mut [u32],
-    removed: &mut [bool],
-    centre: &[Vec3],
-    target: usize,
-) -> u64 {
+fn merge_to_count(nodes: &mut Nodes, target: usize) -> u64 {
+    let Nodes { members, parent, removed, centre, .. } = nodes;
     let m = members.len();
     let mut alive = m;
     let mut merged = 0;
@@ -632,17 +608,9 @@ fn merge_to_count(
 
 /// Chain merging and spur pruning on the node tree (see the module docs). Returns how many
 /// nodes were merged away.
-#[allow(clippy::too_many_arguments)]
-fn simplify(
-    members: &mut [Vec<u32>],
-    parent: &mut [u32],
-    removed: &mut [bool],
-    centre: &[Vec3],
-    orig: &[Vec3],
-    order: &[u32],
-    options: &Options,
-    clustered: bool,
-) -> u64 {
+fn simplify(nodes: &mut Nodes, orig: &[Vec3], options: &Options, clustered: bool) -> u64 {
+    let Nodes { members, parent, removed, centre, order, .. } = nodes;
+    let (centre, order) = (&*centre, &*order);
     let m = members.len();
     let cos_max = options.chain_angle.to_radians().cos();
     let mut merged = 0;

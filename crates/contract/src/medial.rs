@@ -14,30 +14,10 @@ use rig_geom::{dot, norm, sub, KdTree, Real, Vec3};
 /// noise on a coarse sphere.)
 const SEPARATION_COS: Real = 0.9659258262890683;
 
-/// Area-weighted outward vertex normals (unit; zero where undefined).
-pub(crate) fn vertex_normals(v: &[Vec3], tris: &[[u32; 3]]) -> Vec<Vec3> {
-    let mut n = vec![[0.0; 3]; v.len()];
-    for t in tris {
-        let f = rig_geom::triangle_normal(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]);
-        for &i in t {
-            for k in 0..3 {
-                n[i as usize][k] += f[k];
-            }
-        }
-    }
-    for x in &mut n {
-        let l = norm(*x);
-        if l > 0.0 {
-            *x = [x[0] / l, x[1] / l, x[2] / l];
-        }
-    }
-    n
-}
-
 /// The medial point of every vertex (normalised units); the vertex itself where the
 /// normal is undefined. `sign` flips normals (for inward-oriented meshes).
 pub(crate) fn medial_points(v: &[Vec3], tris: &[[u32; 3]], sign: Real) -> Vec<Vec3> {
-    let normals = vertex_normals(v, tris);
+    let normals = rig_geom::vertex_normals(v, tris);
     let tree = KdTree::new(v);
     // No medial ball is larger than the bounding box.
     let r0 = rig_geom::Aabb::of_points(v).diagonal();

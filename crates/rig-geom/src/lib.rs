@@ -55,6 +55,26 @@ pub fn triangle_normal(a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     cross(sub(b, a), sub(c, a))
 }
 
+/// Area-weighted vertex normals (unit length; zero where no triangle has area).
+pub fn vertex_normals(v: &[Vec3], tris: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut n = vec![[0.0; 3]; v.len()];
+    for t in tris {
+        let f = triangle_normal(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]);
+        for &i in t {
+            for k in 0..3 {
+                n[i as usize][k] += f[k];
+            }
+        }
+    }
+    for x in &mut n {
+        let l = norm(*x);
+        if l > 0.0 {
+            *x = [x[0] / l, x[1] / l, x[2] / l];
+        }
+    }
+    n
+}
+
 /// Area of triangle `(a, b, c)`.
 #[inline]
 pub fn triangle_area(a: Vec3, b: Vec3, c: Vec3) -> Real {

@@ -24,7 +24,7 @@
 
 pub mod skeleton_file;
 
-use rig_geom::{add, cross, dist, dist2, dot, scale, sub, Aabb, Graph, Heap, KdTree, Real, Vec3};
+use rig_geom::{add, dist2, dot, scale, sub, Aabb, Graph, Heap, KdTree, Real, Vec3};
 use rig_ir::{
     Contracted, DistanceTo, Influence, Joint, Rig, Skeleton, SkeletonReport, SkinParams,
     SkinReport, StopReason,
@@ -214,23 +214,40 @@ pub fn unique_names<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
     out
 }
 
-/// Area-weighted vertex normals (unit length, zero where no triangle).
-fn vertex_normals(p: &[Vec3], tris: &[[u32; 3]]) -> Vec<Vec3> {
-    let mut n = vec![[0.0; 3]; p.len()];
-    for t in tris {
-        let [a, b, c] = t.map(|i| p[i as usize]);
-        let f = cross(sub(b, a), sub(c, a));
-        for &i in t {
-            n[i as usize] = add(n[i as usize], f);
+/// Joint points (normalised) and each joint's children.
+fn joint_points(skeleton: &Skeleton) -> (Vec<Vec3>, Vec<Vec<usize>>) {
+    let norm = skeleton.contracted.graph.normalization;
+    let centre: Vec<Vec3> =
+        skeleton.joints.iter().map(|j| norm.to_normalized(j.position)).collect();
+    let mut children = vec![Vec::new(); centre.len()];
+    for (k, j) in skeleton.joints.iter().enumerate() {
+        if let Some(p) = j.parent {
+            children[p as usize].push(k);
         }
     }
-    for v in &mut n {
-        let l = dot(*v, *v).sqrt();
-        if l > 0.0 {
-            *v = scale(*v, 1.0 / l);
-        }
+    (centre, children)
+}
+
+/// The seed for a point with no region to search: the nearest vertex whose normal faces
+/// away from it (the point is behind the surface there), else the nearest vertex. The
+/// kd-tree and normals are built on first use: with our own skeleton every joint has a
+/// region, and this is only a fallback for an empty one.
+fn facing_lookup<'a>(
+    positions: &'a [Vec3],
+    triangles: &'a [[u32; 3]],
+) -> impl Fn(Vec3) -> Option<(u32, Real)> + 'a {
+    let lookup = std::cell::OnceCell::new();
+    move |p: Vec3| {
+        let (tree, normals) = lookup.get_or_init(|| {
+            (KdTree::new(positions), rig_geom::vertex_normals(positions, triangles))
+        });
+        tree.nearest_filtered(p, |v| {
+            let v = v as usize;
+            dot(normals[v], sub(positions[v], p)) >= 0.0
+        })
+        .or_else(|| tree.nearest(p))
+        .map(|(v, d2)| (v, d2.sqrt()))
     }
-    n
 }
 
 /// Seeds `(vertex, distance)` of one joint's multi-source Dijkstra.
@@ -344,30 +361,9 @@ fn compute(
     let graph_frame = &skeleton.contracted.graph;
     let positions = &graph_frame.welded.positions;
     let n = positions.len();
-    let norm = graph_frame.normalization;
-    let centre: Vec<Vec3> =
-        skeleton.joints.iter().map(|j| norm.to_normalized(j.position)).collect();
-    let mut children = vec![Vec::new(); centre.len()];
-    for (k, j) in skeleton.joints.iter().enumerate() {
-        if let Some(p) = j.parent {
-            children[p as usize].push(k);
-        }
-    }
+    let (centre, children) = joint_points(skeleton);
     let graph = Graph::new(positions, graph_frame.edges.iter().map(|e| [e.a, e.b]));
-    // Built on first use: with our own skeleton every joint has a region to search, and
-    // the facing search is only a fallback for an empty one.
-    let lookup = std::cell::OnceCell::new();
-    let facing = |p: Vec3| -> Option<(u32, Real)> {
-        let (tree, normals) = lookup.get_or_init(|| {
-            (KdTree::new(positions), vertex_normals(positions, &graph_frame.welded.triangles))
-        });
-        tree.nearest_filtered(p, |v| {
-            let v = v as usize;
-            dot(normals[v], sub(positions[v], p)) >= 0.0
-        })
-        .or_else(|| tree.nearest(p))
-        .map(|(v, d2)| (v, d2.sqrt()))
-    };
+    let facing = facing_lookup(positions, &graph_frame.welded.triangles);
     let seeds: Vec<Vec<(u32, Real)>> = (0..centre.len())
         .map(|k| seeds_of(k, &centre, &children, positions, regions, &facing, options.distance_to))
         .collect();
@@ -455,23 +451,10 @@ fn compute(
 pub fn distances_to_joint(skeleton: &Skeleton, k: usize, mode: DistanceTo) -> Vec<Real> {
     let g = &skeleton.contracted.graph;
     let positions = &g.welded.positions;
-    let centre: Vec<Vec3> =
-        skeleton.joints.iter().map(|j| g.normalization.to_normalized(j.position)).collect();
-    let mut children = vec![Vec::new(); centre.len()];
-    for (c, j) in skeleton.joints.iter().enumerate() {
-        if let Some(p) = j.parent {
-            children[p as usize].push(c);
-        }
-    }
+    let (centre, children) = joint_points(skeleton);
     let regions: Vec<&[u32]> = skeleton.joints.iter().map(|j| j.vertices.as_slice()).collect();
-    let nearest = |p: Vec3| {
-        positions
-            .iter()
-            .enumerate()
-            .map(|(v, &q)| (v as u32, dist(p, q)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-    };
-    let seeds = seeds_of(k, &centre, &children, positions, Some(&regions), &nearest, mode);
+    let facing = facing_lookup(positions, &g.welded.triangles);
+    let seeds = seeds_of(k, &centre, &children, positions, Some(&regions), &facing, mode);
     let mut out = vec![0.0; positions.len()];
     Graph::new(positions, g.edges.iter().map(|e| [e.a, e.b])).distances(
         &seeds,

@@ -485,12 +485,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
             [j.position[0] - parent[0], j.position[1] - parent[1], j.position[2] - parent[2]]
         })
         .collect();
-    let mut children = vec![Vec::new(); joints.len()];
-    for (k, j) in joints.iter().enumerate() {
-        if let Some(p) = j.parent {
-            children[p as usize].push(k);
-        }
-    }
+    let children = rig_ir::children_of(joints);
 
     if options.demo_animation {
         let animated: Vec<usize> = (0..joints.len())

@@ -10,7 +10,9 @@ mod mat4;
 pub use graph::{Graph, Heap};
 pub use inside::InsideTester;
 pub use kdtree::KdTree;
-pub use mat4::{mat4_mul, mat4_rotation, mat4_scaling, mat4_translation, Mat4, MAT4_IDENTITY};
+pub use mat4::{
+    mat4_apply, mat4_mul, mat4_rotation, mat4_scaling, mat4_translation, Mat4, MAT4_IDENTITY,
+};
 
 pub type Real = f64;
 pub type Vec3 = [Real; 3];

@@ -44,6 +44,11 @@ pub fn mat4_rotation(axis: Vec3, radians: Real) -> Mat4 {
     m
 }
 
+/// `m` applied to the point `p`.
+pub fn mat4_apply(m: &Mat4, p: Vec3) -> Vec3 {
+    std::array::from_fn(|i| m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2] + m[i][3])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -55,7 +60,7 @@ mod tests {
             &mat4_rotation([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2),
         );
         // (1, 0, 0) rotated 90° about z is (0, 1, 0); then +x.
-        let p = [m[0][0] + m[0][3], m[1][0] + m[1][3], m[2][0] + m[2][3]];
+        let p = mat4_apply(&m, [1.0, 0.0, 0.0]);
         assert!((p[0] - 1.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12 && p[2].abs() < 1e-12);
         assert_eq!(mat4_mul(&MAT4_IDENTITY, &mat4_scaling([2.0; 3]))[1][1], 2.0);
     }

@@ -218,12 +218,7 @@ fn skeleton_summary(s: &mut String, k: &Skeleton) {
             cut[0][0], cut[0][1], cut[0][2], cut[1][0], cut[1][1], cut[1][2]
         );
     }
-    let mut children: Vec<Vec<usize>> = vec![Vec::new(); k.joints.len()];
-    for (j, joint) in k.joints.iter().enumerate() {
-        if let Some(p) = joint.parent {
-            children[p as usize].push(j);
-        }
-    }
+    let children = rig_ir::children_of(&k.joints);
     // Depth-first, indented by depth.
     let mut stack = vec![(0usize, 0usize)];
     while let Some((j, depth)) = stack.pop() {

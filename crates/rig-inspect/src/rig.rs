@@ -2,7 +2,10 @@
 
 use std::fmt::Write as _;
 
-use rig_geom::{add, cross, dot, norm, scale, sub, Real, Vec3};
+use rig_geom::{
+    add, cross, mat4_apply, mat4_mul, mat4_rotation, mat4_translation, norm, scale, sub, Real,
+    Vec3, MAT4_IDENTITY,
+};
 use rig_ir::Rig;
 use stage_cli::CliError;
 
@@ -132,37 +135,6 @@ pub fn colored_obj(rig: &Rig, joint: Option<usize>) -> String {
     s
 }
 
-fn apply(m: &[[Real; 3]; 3], v: Vec3) -> Vec3 {
-    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
-}
-
-/// An affine map `x ↦ R x + t`.
-#[derive(Clone, Copy)]
-struct Affine {
-    r: [[Real; 3]; 3],
-    t: Vec3,
-}
-
-impl Affine {
-    const IDENTITY: Affine =
-        Affine { r: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], t: [0.0; 3] };
-
-    fn apply(&self, v: Vec3) -> Vec3 {
-        add(apply(&self.r, v), self.t)
-    }
-
-    /// `self ∘ other`.
-    fn then_after(&self, other: &Affine) -> Affine {
-        let mut r = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                r[i][j] = (0..3).map(|k| self.r[i][k] * other.r[k][j]).sum();
-            }
-        }
-        Affine { r, t: self.apply(other.t) }
-    }
-}
-
 /// The welded positions (normalised) and joint positions after linear blend skinning with
 /// every joint that has a parent and children bent by `degrees` about the axis
 /// perpendicular to its bone and the view direction `toward`.
@@ -170,17 +142,12 @@ pub fn posed(rig: &Rig, degrees: Real, toward: Vec3) -> (Vec<Vec3>, Vec<Vec3>) {
     let g = &rig.skeleton.contracted.graph;
     let joints = &rig.skeleton.joints;
     let rest = crate::joint_points(joints, g.normalization);
-    let mut first_child = vec![None; joints.len()];
-    for (k, j) in joints.iter().enumerate().rev() {
-        if let Some(p) = j.parent {
-            first_child[p as usize] = Some(k);
-        }
-    }
-    let mut world = vec![Affine::IDENTITY; joints.len()];
+    let children = rig_ir::children_of(joints);
+    let mut world = vec![MAT4_IDENTITY; joints.len()];
     for (k, j) in joints.iter().enumerate() {
-        let parent = j.parent.map_or(Affine::IDENTITY, |p| world[p as usize]);
-        let local = match (j.parent, first_child[k]) {
-            (Some(_), Some(c)) => {
+        let parent = j.parent.map_or(MAT4_IDENTITY, |p| world[p as usize]);
+        let local = match (j.parent, children[k].first()) {
+            (Some(_), Some(&c)) => {
                 let bone = sub(rest[c], rest[k]);
                 let mut axis = cross(bone, toward);
                 if norm(axis) < 1e-12 * norm(bone).max(1e-30) {
@@ -188,16 +155,17 @@ pub fn posed(rig: &Rig, degrees: Real, toward: Vec3) -> (Vec<Vec3>, Vec<Vec3>) {
                 }
                 let l = norm(axis);
                 if l > 0.0 {
-                    let r = rig_geom::rotation_matrix(scale(axis, 1.0 / l), degrees.to_radians());
                     // Rotate about the joint's rest position.
-                    Affine { r, t: sub(rest[k], apply(&r, rest[k])) }
+                    let r = mat4_rotation(scale(axis, 1.0 / l), degrees.to_radians());
+                    let to = mat4_mul(&mat4_translation(rest[k]), &r);
+                    mat4_mul(&to, &mat4_translation(scale(rest[k], -1.0)))
                 } else {
-                    Affine::IDENTITY
+                    MAT4_IDENTITY
                 }
             }
-            _ => Affine::IDENTITY,
+            _ => MAT4_IDENTITY,
         };
-        world[k] = parent.then_after(&local);
+        world[k] = mat4_mul(&parent, &local);
     }
     let verts = g
         .welded
@@ -207,11 +175,11 @@ pub fn posed(rig: &Rig, degrees: Real, toward: Vec3) -> (Vec<Vec3>, Vec<Vec3>) {
         .map(|(i, &v)| {
             let mut out = [0.0; 3];
             for x in rig.influences_of(i) {
-                out = add(out, scale(world[x.joint as usize].apply(v), x.weight));
+                out = add(out, scale(mat4_apply(&world[x.joint as usize], v), x.weight));
             }
             out
         })
         .collect();
-    let joints_posed = rest.iter().enumerate().map(|(k, &p)| world[k].apply(p)).collect();
+    let joints_posed = rest.iter().enumerate().map(|(k, &p)| mat4_apply(&world[k], p)).collect();
     (verts, joints_posed)
 }

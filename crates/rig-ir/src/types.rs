@@ -258,6 +258,17 @@ pub struct Joint {
     pub volume: Real,
 }
 
+/// Each joint's children, in joint order (parent indices must be in range).
+pub fn children_of(joints: &[Joint]) -> Vec<Vec<usize>> {
+    let mut children = vec![Vec::new(); joints.len()];
+    for (k, j) in joints.iter().enumerate() {
+        if let Some(p) = j.parent {
+            children[p as usize].push(k);
+        }
+    }
+    children
+}
+
 /// What `skeletonize` did.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct SkeletonReport {

@@ -541,12 +541,7 @@ fn split_to_count(
         joints[c].parent = Some(k);
     }
     // Breadth-first renumbering from the root.
-    let mut children = vec![Vec::new(); joints.len()];
-    for (j, joint) in joints.iter().enumerate() {
-        if let Some(p) = joint.parent {
-            children[p as usize].push(j);
-        }
-    }
+    let children = rig_ir::children_of(&joints);
     let mut order = Vec::with_capacity(joints.len());
     let mut queue = VecDeque::from([0usize]);
     while let Some(j) = queue.pop_front() {

@@ -219,13 +219,7 @@ fn joint_points(skeleton: &Skeleton) -> (Vec<Vec3>, Vec<Vec<usize>>) {
     let norm = skeleton.contracted.graph.normalization;
     let centre: Vec<Vec3> =
         skeleton.joints.iter().map(|j| norm.to_normalized(j.position)).collect();
-    let mut children = vec![Vec::new(); centre.len()];
-    for (k, j) in skeleton.joints.iter().enumerate() {
-        if let Some(p) = j.parent {
-            children[p as usize].push(k);
-        }
-    }
-    (centre, children)
+    (centre, rig_ir::children_of(&skeleton.joints))
 }
 
 /// The seed for a point with no region to search: the nearest vertex whose normal faces

@@ -15,7 +15,8 @@ use std::fmt::Write as _;
 use std::io::Write;
 
 use rig_geom::{
-    cross, mat4_mul as mul, mat4_rotation, mat4_translation as translation, norm, Mat4, Real, Vec3,
+    cross, mat4_mul as mul, mat4_rotation, mat4_translation as translation, norm, scale, sub, Mat4,
+    Real, Vec3, MAT4_IDENTITY,
 };
 use rig_ir::Rig;
 use xml::writer::{EmitterConfig, EventWriter, XmlEvent};
@@ -147,26 +148,21 @@ fn push_num(s: &mut String, x: Real) {
     let _ = write!(s, "{}", if x == 0.0 { 0.0 } else { x });
 }
 
-fn push_matrix(s: &mut String, m: &Mat4) {
-    for (i, row) in m.iter().enumerate() {
-        for (j, &x) in row.iter().enumerate() {
-            if i + j > 0 {
-                s.push(' ');
-            }
-            push_num(s, x);
-        }
-    }
-}
-
-fn numbers<'a>(values: impl Iterator<Item = &'a Real>) -> String {
+/// The numbers separated by single spaces.
+fn numbers(values: impl IntoIterator<Item = Real>) -> String {
     let mut s = String::new();
-    for (i, &x) in values.enumerate() {
+    for (i, x) in values.into_iter().enumerate() {
         if i > 0 {
             s.push(' ');
         }
         push_num(&mut s, x);
     }
     s
+}
+
+/// The matrices' numbers, row-major, one after the other.
+fn matrices(ms: impl IntoIterator<Item = Mat4>) -> String {
+    numbers(ms.into_iter().flat_map(|m| m.into_iter().flatten()))
 }
 
 fn finite(what: &str, values: &[Real]) -> Result<(), Error> {
@@ -341,15 +337,29 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.open("mesh", &[])?;
     let xyz = [("X", "float"), ("Y", "float"), ("Z", "float")];
     let pos_id = format!("{mesh_id}-positions");
-    w.source(&pos_id, "float_array", positions.len(), &numbers(positions.iter()), 3, &xyz)?;
+    w.source(
+        &pos_id,
+        "float_array",
+        positions.len(),
+        &numbers(positions.iter().copied()),
+        3,
+        &xyz,
+    )?;
     let nrm_id = format!("{mesh_id}-normals");
     if has_normals {
-        w.source(&nrm_id, "float_array", normals.len(), &numbers(normals.iter()), 3, &xyz)?;
+        w.source(
+            &nrm_id,
+            "float_array",
+            normals.len(),
+            &numbers(normals.iter().copied()),
+            3,
+            &xyz,
+        )?;
     }
     let uv_id = format!("{mesh_id}-uvs");
     if has_uvs {
         let st = [("S", "float"), ("T", "float")];
-        w.source(&uv_id, "float_array", uvs.len(), &numbers(uvs.iter()), 2, &st)?;
+        w.source(&uv_id, "float_array", uvs.len(), &numbers(uvs.iter().copied()), 2, &st)?;
     }
     let vtx_id = format!("{mesh_id}-vertices");
     w.open("vertices", &[("id", &vtx_id)])?;
@@ -413,18 +423,11 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.open("library_controllers", &[])?;
     w.open("controller", &[("id", &skin_id), ("name", &skin_id)])?;
     w.open("skin", &[("source", &format!("#{mesh_id}"))])?;
-    let mut identity = String::new();
-    push_matrix(&mut identity, &translation([0.0; 3]));
+    let identity = matrices([MAT4_IDENTITY]);
     w.leaf("bind_shape_matrix", &[], &identity)?;
     let jn_id = format!("{skin_id}-joints");
     w.source(&jn_id, "Name_array", joints.len(), &joint_ids.join(" "), 1, &[("JOINT", "name")])?;
-    let mut ibm = String::new();
-    for (k, q) in joint_pos.iter().enumerate() {
-        if k > 0 {
-            ibm.push(' ');
-        }
-        push_matrix(&mut ibm, &translation([-q[0], -q[1], -q[2]]));
-    }
+    let ibm = matrices(joint_pos.iter().map(|&q| translation(scale(q, -1.0))));
     let ibm_id = format!("{skin_id}-bind_poses");
     w.source(&ibm_id, "float_array", 16 * joints.len(), &ibm, 16, &[("TRANSFORM", "float4x4")])?;
     // One weight per (position, influence); weights are shared by welded duplicates.
@@ -480,10 +483,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     // local transforms: translation from the parent (the root: from the armature's origin)
     let local: Vec<Vec3> = joints
         .iter()
-        .map(|j| {
-            let parent = j.parent.map_or([0.0; 3], |p| joint_pos[p as usize]);
-            [j.position[0] - parent[0], j.position[1] - parent[1], j.position[2] - parent[2]]
-        })
+        .map(|j| sub(j.position, j.parent.map_or([0.0; 3], |p| joint_pos[p as usize])))
         .collect();
     let children = rig_ir::children_of(joints);
 
@@ -495,11 +495,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
             w.open("library_animations", &[])?;
             for &k in &animated {
                 let c = children[k][0];
-                let bone = [
-                    joint_pos[c][0] - joint_pos[k][0],
-                    joint_pos[c][1] - joint_pos[k][1],
-                    joint_pos[c][2] - joint_pos[k][2],
-                ];
+                let bone = sub(joint_pos[c], joint_pos[k]);
                 let mut axis = cross(bone, options.up_axis.vector());
                 if norm(axis) <= 1e-9 * norm(bone) {
                     axis = cross(bone, [1.0, 0.0, 0.0]);
@@ -508,23 +504,14 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
                     }
                 }
                 let l = norm(axis);
-                let axis =
-                    if l > 0.0 { [axis[0] / l, axis[1] / l, axis[2] / l] } else { [1.0, 0.0, 0.0] };
+                let axis = if l > 0.0 { axis.map(|x| x / l) } else { [1.0, 0.0, 0.0] };
                 let id = &joint_ids[k];
                 let anim = ids.take(&format!("{id}-anim"));
                 w.open("animation", &[("id", &anim), ("name", id)])?;
-                let times = [0.0, 0.5, 1.0];
-                let mut out = String::new();
-                for (i, &t) in times.iter().enumerate() {
-                    if i > 0 {
-                        out.push(' ');
-                    }
-                    let m = mul(
-                        &translation(local[k]),
-                        &mat4_rotation(axis, (options.demo_degrees * t).to_radians()),
-                    );
-                    push_matrix(&mut out, &m);
-                }
+                let out = matrices([0.0, 0.5, 1.0].map(|t: Real| {
+                    let bend = mat4_rotation(axis, (options.demo_degrees * t).to_radians());
+                    mul(&translation(local[k]), &bend)
+                }));
                 let input = format!("{anim}-input");
                 w.source(&input, "float_array", 3, "0 0.5 1", 1, &[("TIME", "float")])?;
                 let output = format!("{anim}-output");
@@ -576,9 +563,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
             Step::Open(k) => {
                 let id = &joint_ids[k];
                 w.open("node", &[("id", id), ("name", id), ("sid", id), ("type", "JOINT")])?;
-                let mut m = String::new();
-                push_matrix(&mut m, &translation(local[k]));
-                w.leaf("matrix", &[("sid", "transform")], &m)?;
+                w.leaf("matrix", &[("sid", "transform")], &matrices([translation(local[k])]))?;
                 stack.push(Step::Close);
                 for &c in children[k].iter().rev() {
                     stack.push(Step::Open(c));

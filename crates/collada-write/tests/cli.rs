@@ -60,8 +60,9 @@ fn inconsistent_rig_frames_are_refused_without_output() {
     let d = tmp("bad");
     let good = common::rig_of(&fixture("bob_small.ply"));
     type Breaker = fn(&mut rig_ir::Rig);
-    let cases: [(&str, Breaker); 5] = [
+    let cases: [(&str, Breaker); 6] = [
         ("weights sum to", |r| r.influences[0].weight *= 0.5),
+        ("weight offsets run past the influence list", |r| r.offsets[1] = u32::MAX),
         ("joint 99 out of range", |r| r.influences[3].joint = 99),
         ("weight NaN is not in (0, 1]", |r| r.influences[1].weight = f64::NAN),
         ("influences (allowed 1 to 2)", |r| r.params.max_influences = 2),

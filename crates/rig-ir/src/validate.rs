@@ -300,6 +300,9 @@ impl Validate for Rig {
             if b < a {
                 return bad("weight offsets decrease".into());
             }
+            if b > self.influences.len() {
+                return bad("weight offsets run past the influence list".into());
+            }
             let inf = &self.influences[a..b];
             if inf.is_empty() || inf.len() > max {
                 return bad(format!("{} influences (allowed 1 to {max})", inf.len()));

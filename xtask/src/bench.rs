@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use crate::{build_release, existing_stages, root};
+use crate::{build_release, existing_stages, root, run_ok};
 
 pub fn run(args: &[String]) -> Result<(), String> {
     let quick = args.iter().any(|a| a == "--quick");
@@ -14,14 +14,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     if !quick {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let st = Command::new(cargo)
-            .current_dir(root())
-            .args(["bench", "-p", "benches"])
-            .status()
-            .map_err(|e| e.to_string())?;
-        if !st.success() {
-            return Err("cargo bench failed".into());
-        }
+        run_ok(
+            Command::new(cargo).current_dir(root()).args(["bench", "-p", "benches"]),
+            "cargo bench",
+        )?;
     }
     let stages = existing_stages();
     let bin = build_release(&stages)?;

@@ -4,7 +4,7 @@
 
 use std::process::Command;
 
-use crate::{build_release, root};
+use crate::{build_release, root, run_ok};
 
 pub fn run(args: &[String]) -> Result<(), String> {
     if let Some(a) = args.first() {
@@ -19,28 +19,25 @@ pub fn run(args: &[String]) -> Result<(), String> {
         "rig-inspect",
     ])?;
     let tmp = std::env::temp_dir().join(format!("meshrig-golden-{}.graph", std::process::id()));
-    let st = Command::new(bin.join("mesh-graph"))
-        .arg(root().join("fixtures/bob_small.ply"))
-        .arg("-q")
-        .arg("-o")
-        .arg(&tmp)
-        .status()
-        .map_err(|e| e.to_string())?;
-    if !st.success() {
-        return Err("mesh-graph failed".into());
-    }
+    run_ok(
+        Command::new(bin.join("mesh-graph"))
+            .arg(root().join("fixtures/bob_small.ply"))
+            .arg("-q")
+            .arg("-o")
+            .arg(&tmp),
+        "mesh-graph",
+    )?;
     let golden = root().join("crates/rig-inspect/tests/golden/bob_small_graph.png");
-    let st = Command::new(bin.join("rig-inspect"))
-        .arg(&tmp)
-        .arg("--png")
-        .arg(&golden)
-        .args(["--size", "256"])
-        .status()
-        .map_err(|e| e.to_string())?;
+    let drawn = run_ok(
+        Command::new(bin.join("rig-inspect"))
+            .arg(&tmp)
+            .arg("--png")
+            .arg(&golden)
+            .args(["--size", "256"]),
+        "rig-inspect --png",
+    );
     let _ = std::fs::remove_file(&tmp);
-    if !st.success() {
-        return Err("rig-inspect --png failed".into());
-    }
+    drawn?;
     eprintln!("xtask: wrote {}", golden.display());
     golden_dae(&bin)
 }
@@ -59,10 +56,9 @@ fn golden_dae(bin: &std::path::Path) -> Result<(), String> {
         if stage == "collada-write" {
             cmd.arg("--demo-animation");
         }
-        let st = cmd.status().map_err(|e| e.to_string())?;
-        if !st.success() {
+        if let Err(e) = run_ok(&mut cmd, stage) {
             let _ = std::fs::remove_dir_all(&tmp);
-            return Err(format!("{stage} failed"));
+            return Err(e);
         }
         input = out;
     }

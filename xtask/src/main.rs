@@ -75,6 +75,16 @@ pub fn existing_stages() -> Vec<&'static str> {
     STAGES.iter().copied().filter(|s| root().join("crates").join(s).is_dir()).collect()
 }
 
+/// Runs `cmd` to completion; a failure names `what` (its own message is above, on stderr).
+pub fn run_ok(cmd: &mut Command, what: &str) -> Result<(), String> {
+    let st = cmd.status().map_err(|e| format!("cannot start {what}: {e}"))?;
+    if st.success() {
+        Ok(())
+    } else {
+        Err(format!("{what} failed ({st}); its message is above"))
+    }
+}
+
 /// Builds the given binaries in release mode; returns the directory holding them.
 pub fn build_release(packages: &[&str]) -> Result<PathBuf, String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -83,10 +93,7 @@ pub fn build_release(packages: &[&str]) -> Result<PathBuf, String> {
     for p in packages {
         cmd.args(["-p", p]);
     }
-    let st = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !st.success() {
-        return Err("cargo build --release failed".into());
-    }
+    run_ok(&mut cmd, "cargo build --release")?;
     let target =
         std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root().join("target"), PathBuf::from);
     Ok(target.join("release"))

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
-use crate::{build_release, existing_stages, root};
+use crate::{build_release, existing_stages, root, run_ok};
 
 struct Args {
     mesh: PathBuf,
@@ -103,11 +103,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     eprintln!("xtask: wrote {}", out.display());
     if last != "collada-write" {
-        let st =
-            Command::new(bin.join("rig-inspect")).arg(&out).status().map_err(|e| e.to_string())?;
-        if !st.success() {
-            return Err("rig-inspect failed on the result".into());
-        }
+        run_ok(Command::new(bin.join("rig-inspect")).arg(&out), "rig-inspect on the result")?;
     }
     Ok(())
 }
@@ -125,16 +121,14 @@ fn run_kept(
     let mut input = mesh.to_path_buf();
     for (i, stage) in stages.iter().enumerate() {
         let target = dir.join(format!("{stem}.{}", extension(stage)));
-        let st = Command::new(bin.join(stage))
-            .arg(&input)
-            .arg("-o")
-            .arg(&target)
-            .args(extra_for(extra, stage))
-            .status()
-            .map_err(|e| format!("cannot start `{stage}`: {e}"))?;
-        if !st.success() {
-            return Err(format!("stage `{stage}` failed ({st}); its message is above"));
-        }
+        run_ok(
+            Command::new(bin.join(stage))
+                .arg(&input)
+                .arg("-o")
+                .arg(&target)
+                .args(extra_for(extra, stage)),
+            &format!("stage `{stage}`"),
+        )?;
         if i + 1 == stages.len() {
             std::fs::copy(&target, out).map_err(|e| format!("{}: {e}", out.display()))?;
         }
@@ -146,16 +140,14 @@ fn run_kept(
                 pictures.push((posed, vec!["--pose"]));
             }
             for (png, args) in pictures {
-                let st = Command::new(bin.join("rig-inspect"))
-                    .arg(&target)
-                    .arg("--png")
-                    .arg(&png)
-                    .args(args)
-                    .status()
-                    .map_err(|e| format!("cannot start rig-inspect: {e}"))?;
-                if !st.success() {
-                    return Err(format!("rig-inspect --png failed on {}", target.display()));
-                }
+                run_ok(
+                    Command::new(bin.join("rig-inspect"))
+                        .arg(&target)
+                        .arg("--png")
+                        .arg(&png)
+                        .args(args),
+                    &format!("rig-inspect --png on {}", target.display()),
+                )?;
             }
         }
         input = target;

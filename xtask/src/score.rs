@@ -13,7 +13,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use crate::{build_release, root};
+use crate::{build_release, root, run_ok};
 
 /// (rig folder, bind mesh, ground truth, has weights)
 const RIGS: [(&str, &str, &str, bool); 5] = [
@@ -31,15 +31,6 @@ struct Ctx {
     tmp: PathBuf,
     skin_args: Vec<String>,
     skel_args: Vec<String>,
-}
-
-fn run_ok(cmd: &mut Command, what: &str) -> Result<(), String> {
-    let st = cmd.status().map_err(|e| format!("cannot start {what}: {e}"))?;
-    if st.success() {
-        Ok(())
-    } else {
-        Err(format!("{what} failed ({st})"))
-    }
 }
 
 impl Ctx {

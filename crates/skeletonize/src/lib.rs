@@ -144,7 +144,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
 
     // 3. Embedding on the original surface; 4. region volumes.
     let area = vertex_areas(orig, tris);
-    let inside = contracted.params.by_volume.then(|| InsideTester::new(orig, tris));
+    let inside = encloses(&contracted).then(|| InsideTester::new(orig, tris));
     let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref() };
     let mut moved_inside = 0u64;
     let centre: Vec<Vec3> = curve
@@ -289,6 +289,15 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
 }
 
+/// Whether the mesh encloses a volume, so that "inside" means something: closed, or open
+/// only at holes that make up at most 0.1 % of its edges (horse_v1987 after repair has one
+/// missing triangle; hand_lowres's open wrist is 0.7 %). A ray meets such a hole rarely and
+/// the inside test takes the majority of three rays.
+pub fn encloses(contracted: &Contracted) -> bool {
+    let t = &contracted.graph.report.repaired;
+    contracted.params.by_volume || (t.boundary_edges > 0 && t.boundary_edges * 1000 <= t.edges)
+}
+
 /// The surface a skeleton is embedded in (normalised positions).
 struct Surface<'a> {
     orig: &'a [Vec3],
@@ -306,7 +315,11 @@ impl Surface<'_> {
     /// Returns whether it was moved.
     fn place(&self, ms: &[u32]) -> (Vec3, bool) {
         let c = centroid(ms.iter().map(|&v| self.orig[v as usize]));
-        let Some(inside) = self.inside.filter(|t| !t.contains(c)) else { return (c, false) };
+        // The centroid of up to three vertices lies on the surface itself, where the
+        // inside test can go either way: it counts as outside.
+        let Some(inside) = self.inside.filter(|t| ms.len() < 4 || !t.contains(c)) else {
+            return (c, false);
+        };
         let inner = centroid(ms.iter().map(|&v| self.cpos[v as usize]));
         let fallback = || {
             ms.iter()
@@ -452,7 +465,7 @@ fn refine_embedding(joints: &mut [Joint], joint_of_vertex: &[u32], contracted: &
         r.0 = rig_geom::add(r.0, mid);
         r.1 += len;
     }
-    let inside = contracted.params.by_volume.then(|| InsideTester::new(orig, &g.welded.triangles));
+    let inside = encloses(contracted).then(|| InsideTester::new(orig, &g.welded.triangles));
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); joints.len()];
     for (j, joint) in joints.iter().enumerate() {
         if let Some(p) = joint.parent {

@@ -26,8 +26,9 @@ fn zero_length_bones(s: &Skeleton) -> usize {
 
 /// Every dev mesh gives one valid tree (the frame's validation: one root, parents before
 /// children, every welded vertex in exactly one joint) without zero-length bones. Leaves and
-/// the fraction of joints inside closed meshes are printed; on closed meshes at least 95 %
-/// of joints are inside (the issue's `frac_joints_outside_mesh` ≤ 0.05).
+/// the fraction of joints inside closed meshes are printed; on closed (or nearly closed:
+/// horse_v1987) meshes at least 95 % of joints are inside (the issue's
+/// `frac_joints_outside_mesh` ≤ 0.05) and none sits on the surface.
 #[test]
 fn every_dev_mesh_gives_a_valid_tree() {
     if test_data::shared_data().is_none() {
@@ -48,16 +49,25 @@ fn every_dev_mesh_gives_a_valid_tree() {
             }
         }
         let leaves = children.iter().filter(|&&c| c == 0).count();
-        let inside = if s.contracted.params.by_volume {
+        let (inside, on_surface) = if skeletonize::encloses(&s.contracted) {
             let t = InsideTester::new(&g.welded.positions, &g.welded.triangles);
-            let k = s
+            let at = |j: &rig_ir::Joint| g.normalization.to_normalized(j.position);
+            let k = s.joints.iter().filter(|j| t.contains(at(j))).count();
+            // A joint standing for up to three surface vertices, left at their centroid, is
+            // on the surface: the inside test cannot tell, the scorer's calls it outside.
+            let on = s
                 .joints
                 .iter()
-                .filter(|j| t.contains(g.normalization.to_normalized(j.position)))
+                .filter(|j| {
+                    let ps = || j.vertices.iter().map(|&v| g.welded.positions[v as usize]);
+                    let c = ps().fold([0.0; 3], rig_geom::add);
+                    let c = rig_geom::scale(c, 1.0 / j.vertices.len() as f64);
+                    j.vertices.len() < 4 && rig_geom::dist(c, at(j)) < 1e-9
+                })
                 .count();
-            k as f64 / s.joints.len() as f64
+            (k as f64 / s.joints.len() as f64, on)
         } else {
-            f64::NAN
+            (f64::NAN, 0)
         };
         rows.push(format!(
             "{name:<28} {:>3} joints, {:>2} leaves, {} loops cut, joints inside {inside:.3}",
@@ -66,6 +76,11 @@ fn every_dev_mesh_gives_a_valid_tree() {
             s.report.loops_cut.len()
         ));
         assert!(inside.is_nan() || inside >= 0.95, "{name}: only {inside:.3} of joints inside");
+        assert_eq!(on_surface, 0, "{name}: joints on the surface");
+        // One triangle short of closed after repair: still checked.
+        if name == "horse_v1987.off" {
+            assert!(!inside.is_nan(), "{name} counts as enclosing");
+        }
     }
     eprintln!("{}", rows.join("\n"));
     assert!(rows.len() >= 16);

@@ -15,11 +15,13 @@
 //!    (genus > 0) at their least important edge; joints are numbered in BFS order from the
 //!    root, and a child at its parent's position is merged into it (no zero-length bones).
 //!
-//! 6. unless `keep_curve_skeleton`: a joint with one child whose two bones bend less than
-//!    `chain_angle` is merged away (its vertices go to the nearer of its neighbours), and a
-//!    leaf closer to its parent than `spur_ratio` × the parent's region radius is merged
-//!    into the parent; then a leaf whose region ends in two or more separate tips gets a
-//!    child per tip (module `tips`, `tip_persistence`).
+//! 6. unless `keep_curve_skeleton`: a leaf closer to its parent than `spur_ratio` × the
+//!    parent's region radius is merged into the parent, and a joint with one child whose
+//!    two bones bend less than `chain_angle` is merged away (its vertices go to the nearer
+//!    of its neighbours) — except where that would leave a bone longer than `max_bone` ×
+//!    the limb's thickness, which keeps the joint farthest off it (a straight arm keeps an
+//!    elbow); then a leaf whose region ends in two or more separate tips gets a child per
+//!    tip (module `tips`, `tip_persistence`).
 //!
 //! `--joints N` splits leaves at separate tips first, then merges the shortest bones (child into parent) down to N; above the curve
 //! skeleton's size it splits the longest bones at their middle instead.
@@ -54,6 +56,10 @@ pub struct Options {
     pub chain_angle: Real,
     /// Prune a leaf closer to its parent than this × the parent's region radius.
     pub spur_ratio: Real,
+    /// In chain simplification, two kept joints further apart than this × the chain's
+    /// thickness keep the merged joint farthest off the line between them (a straight
+    /// limb keeps its elbow); 0: no limit.
+    pub max_bone: Real,
     /// Move joints with two or more neighbours to the centre of their boundary rings (Au et
     /// al.'s embedding refinement); otherwise every joint stays at its region's centroid.
     /// Off by default: against the dev rigs' ground truth it moved joints away (CD-J2B
@@ -81,6 +87,7 @@ impl Default for Options {
             keep_curve_skeleton: false,
             chain_angle: 20.0,
             spur_ratio: 0.5,
+            max_bone: 10.0,
             joints: None,
             tip_persistence: 2.0,
             ring_embedding: false,
@@ -105,6 +112,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         ("w-shape", options.w_shape),
         ("w-sampling", options.w_sampling),
         ("tip-persistence", options.tip_persistence),
+        ("max-bone", options.max_bone),
     ] {
         if !(value.is_finite() && value >= 0.0) {
             return Err(Error::BadOption { name, value, why: "must be 0 or positive" });
@@ -215,7 +223,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     let mut merged_nodes = 0u64;
     let mut tips_split = 0;
     if options.joints.is_none() && !options.keep_curve_skeleton {
-        merged_nodes = simplify(&mut nodes, orig, options, contracted.proxy.is_some());
+        merged_nodes = simplify(&mut nodes, &surface, options, contracted.proxy.is_some());
     }
     if options.tip_persistence > 0.0 && (options.joints.is_some() || !options.keep_curve_skeleton) {
         let graph = Graph::new(orig, g.edges.iter().map(|e| [e.a, e.b]));
@@ -614,88 +622,185 @@ fn merge_to_count(nodes: &mut Nodes, target: usize) -> u64 {
     merged
 }
 
-/// Chain merging and spur pruning on the node tree (see the module docs). Returns how many
-/// nodes were merged away.
-fn simplify(nodes: &mut Nodes, orig: &[Vec3], options: &Options, clustered: bool) -> u64 {
-    let Nodes { members, parent, removed, centre, order, .. } = nodes;
-    let (centre, order) = (&*centre, &*order);
-    let m = members.len();
-    let cos_max = options.chain_angle.to_radians().cos();
+/// Spur pruning and chain simplification on the node tree (see the module docs). Returns
+/// how many nodes were merged away.
+fn simplify(nodes: &mut Nodes, surface: &Surface, options: &Options, clustered: bool) -> u64 {
+    let m = nodes.members.len();
     let mut merged = 0;
     // Mean distance of a node's vertices to its centre; recomputed only when its members
     // change (the root's region can hold most of a 1.6M-vertex mesh).
     let mut radius: Vec<Option<Real>> = vec![None; m];
     loop {
-        let mut children: Vec<Vec<u32>> = vec![Vec::new(); m];
-        for &a in order {
-            let p = parent[a as usize];
-            if !removed[a as usize] && p != u32::MAX {
-                children[p as usize].push(a);
-            }
+        if let Some((a, p)) = spur(nodes, surface.orig, options, clustered, &mut radius) {
+            let moved = std::mem::take(&mut nodes.members[a]);
+            nodes.members[p].extend(moved);
+            radius[p] = None;
+            nodes.removed[a] = true;
+            merged += 1;
+            continue;
         }
-        let mut changed = false;
-        for &a in order {
-            let au = a as usize;
-            let p = parent[au];
-            if removed[au] || p == u32::MAX {
-                continue;
-            }
-            let pu = p as usize;
-            match *children[au].as_slice() {
-                // A straight link in a chain: hand the vertices to the nearer neighbour.
-                [c] => {
-                    let cu = c as usize;
-                    let (u, w) = (
-                        rig_geom::sub(centre[au], centre[pu]),
-                        rig_geom::sub(centre[cu], centre[au]),
-                    );
-                    let (lu, lw) = (rig_geom::norm(u), rig_geom::norm(w));
-                    if lu > 0.0 && lw > 0.0 && rig_geom::dot(u, w) >= cos_max * lu * lw {
-                        let moved = std::mem::take(&mut members[au]);
-                        for v in moved {
-                            let q = orig[v as usize];
-                            let to =
-                                if dist(q, centre[pu]) <= dist(q, centre[cu]) { pu } else { cu };
-                            members[to].push(v);
-                        }
-                        radius[pu] = None;
-                        radius[cu] = None;
-                        parent[cu] = p;
-                        removed[au] = true;
-                        merged += 1;
-                        changed = true;
-                        break;
-                    }
-                }
-                // A short spur: merge the leaf into its parent.
-                [] => {
-                    let r = *radius[pu].get_or_insert_with(|| {
-                        members[pu]
-                            .iter()
-                            .map(|&v| dist(orig[v as usize], centre[pu]))
-                            .sum::<Real>()
-                            / members[pu].len().max(1) as Real
-                    });
-                    // Short spurs; on a proxy also leaves standing for a sliver of the
-                    // surface (under 0.1 % of it: cells cut at the edge of the clustering).
-                    let tiny = clustered && members[au].len() * 1000 < orig.len();
-                    if tiny || dist(centre[au], centre[pu]) < options.spur_ratio * r {
-                        let moved = std::mem::take(&mut members[au]);
-                        members[pu].extend(moved);
-                        radius[pu] = None;
-                        removed[au] = true;
-                        merged += 1;
-                        changed = true;
-                        break;
-                    }
-                }
-                _ => {}
-            }
-        }
-        if !changed {
+        let chains = simplify_chains(nodes, surface, options, &mut radius);
+        if chains == 0 {
             return merged;
         }
+        merged += chains;
     }
+}
+
+/// The first leaf (in tree order) closer to its parent than `spur_ratio` × the parent's
+/// region radius — on a proxy also a leaf standing for under 0.1 % of the surface (cells
+/// cut at the edge of the clustering) — with its parent.
+fn spur(
+    nodes: &Nodes,
+    orig: &[Vec3],
+    options: &Options,
+    clustered: bool,
+    radius: &mut [Option<Real>],
+) -> Option<(usize, usize)> {
+    let Nodes { members, parent, removed, centre, order, .. } = nodes;
+    let mut has_child = vec![false; members.len()];
+    for &a in order {
+        if !removed[a as usize] && parent[a as usize] != u32::MAX {
+            has_child[parent[a as usize] as usize] = true;
+        }
+    }
+    order.iter().map(|&a| a as usize).find_map(|a| {
+        let p = parent[a];
+        if removed[a] || p == u32::MAX || has_child[a] {
+            return None;
+        }
+        let p = p as usize;
+        let r = *radius[p].get_or_insert_with(|| {
+            members[p].iter().map(|&v| dist(orig[v as usize], centre[p])).sum::<Real>()
+                / members[p].len().max(1) as Real
+        });
+        let tiny = clustered && members[a].len() * 1000 < orig.len();
+        (tiny || dist(centre[a], centre[p]) < options.spur_ratio * r).then_some((a, p))
+    })
+}
+
+/// Simplifies every chain (a run of joints with one child each, between a branching
+/// joint or the root and a leaf or branching joint): a joint whose two bones bend less
+/// than `chain_angle` is dropped, the first such joint from the chain's start each time,
+/// until every joint left bends it. Then, so that a straight limb (an arm in a T-pose)
+/// does not become one long bone, two kept joints further apart than `max_bone` × the
+/// chain's thickness (the median distance of its vertices from their contracted,
+/// near-medial positions) get back the dropped joint between them that lies farthest off
+/// the line through them, until no bone is that long or none is left to take back. A
+/// dropped joint hands each vertex to the nearer of the two kept joints around it.
+/// Returns the joints removed.
+fn simplify_chains(
+    nodes: &mut Nodes,
+    surface: &Surface,
+    options: &Options,
+    radius: &mut [Option<Real>],
+) -> u64 {
+    let m = nodes.members.len();
+    let mut child: Vec<Vec<u32>> = vec![Vec::new(); m];
+    for &a in &nodes.order {
+        let p = nodes.parent[a as usize];
+        if !nodes.removed[a as usize] && p != u32::MAX {
+            child[p as usize].push(a);
+        }
+    }
+    let in_chain = |a: u32| nodes.parent[a as usize] != u32::MAX && child[a as usize].len() == 1;
+    let mut chains: Vec<Vec<u32>> = Vec::new();
+    for &a in &nodes.order {
+        if nodes.removed[a as usize] || !in_chain(a) || in_chain(nodes.parent[a as usize]) {
+            continue;
+        }
+        // The anchor, the chain's joints, the joint it ends at.
+        let mut chain = vec![nodes.parent[a as usize], a];
+        let mut x = a;
+        while in_chain(x) {
+            x = child[x as usize][0];
+            chain.push(x);
+        }
+        chains.push(chain);
+    }
+    let cos_max = options.chain_angle.to_radians().cos();
+    let mut removed = 0;
+    for chain in chains {
+        let k = chain.len();
+        let at = |i: usize| nodes.centre[chain[i] as usize];
+        // Indices into `chain` of the joints kept, in order.
+        let mut kept: Vec<usize> = (0..k).collect();
+        'drop: loop {
+            for w in 1..kept.len() - 1 {
+                let (p, a, c) = (at(kept[w - 1]), at(kept[w]), at(kept[w + 1]));
+                let (u, v) = (rig_geom::sub(a, p), rig_geom::sub(c, a));
+                let (lu, lv) = (rig_geom::norm(u), rig_geom::norm(v));
+                if lu > 0.0 && lv > 0.0 && rig_geom::dot(u, v) >= cos_max * lu * lv {
+                    kept.remove(w);
+                    continue 'drop;
+                }
+            }
+            break;
+        }
+        if kept.len() == k {
+            continue;
+        }
+        if options.max_bone > 0.0 {
+            let mut thickness: Vec<Real> = chain[1..k - 1]
+                .iter()
+                .flat_map(|&a| &nodes.members[a as usize])
+                .map(|&v| dist(surface.orig[v as usize], surface.cpos[v as usize]))
+                .collect();
+            let mid = thickness.len() / 2;
+            let r = *thickness.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
+            let mut w = 0;
+            while w + 1 < kept.len() {
+                let (i, j) = (kept[w], kept[w + 1]);
+                let (a, b) = (at(i), at(j));
+                if j > i + 1 && dist(a, b) > options.max_bone * r {
+                    let far = (i + 1..j)
+                        .max_by(|&x, &y| {
+                            let (dx, dy) = (
+                                point_line_distance(at(x), a, b),
+                                point_line_distance(at(y), a, b),
+                            );
+                            dx.total_cmp(&dy).then(y.cmp(&x))
+                        })
+                        .unwrap();
+                    kept.insert(w + 1, far);
+                } else {
+                    w += 1;
+                }
+            }
+        }
+        for w in 1..kept.len() {
+            let (i, j) = (kept[w - 1], kept[w]);
+            let (l, rr) = (chain[i] as usize, chain[j] as usize);
+            nodes.parent[rr] = l as u32;
+            for &gone in &chain[i + 1..j] {
+                let moved = std::mem::take(&mut nodes.members[gone as usize]);
+                for v in moved {
+                    let q = surface.orig[v as usize];
+                    let to =
+                        if dist(q, nodes.centre[l]) <= dist(q, nodes.centre[rr]) { l } else { rr };
+                    nodes.members[to].push(v);
+                }
+                nodes.removed[gone as usize] = true;
+                removed += 1;
+            }
+            if j > i + 1 {
+                radius[l] = None;
+                radius[rr] = None;
+            }
+        }
+    }
+    removed
+}
+
+/// Distance from `p` to the line through `a` and `b` (to `a` when they coincide).
+fn point_line_distance(p: Vec3, a: Vec3, b: Vec3) -> Real {
+    let ab = rig_geom::sub(b, a);
+    let ap = rig_geom::sub(p, a);
+    let l = rig_geom::norm(ab);
+    if l == 0.0 {
+        return rig_geom::norm(ap);
+    }
+    rig_geom::norm(rig_geom::cross(ab, ap)) / l
 }
 
 /// Phase 1 on one mesh: nodes are the classes of edges shorter than `ratio` × the median

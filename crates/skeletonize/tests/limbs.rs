@@ -320,3 +320,33 @@ fn a_leaf_region_with_two_separate_tips_is_split() {
     let kept = without.iter().filter(|q| with.iter().any(|w| dist(**q, *w) < 1e-9)).count();
     assert_eq!(kept, without.len() - 1);
 }
+
+/// smpl_man stands in a T-pose: each arm is straight from the shoulder to the wrist, so
+/// merging nearly collinear chain joints alone would leave one bone from the neck to the
+/// wrist. The bone-length limit keeps a joint in the middle of each arm (30–60 % of the
+/// way out to the fingertips, where the elbow is; the torso is narrower than that).
+#[test]
+fn a_straight_arm_keeps_a_joint_near_its_elbow() {
+    let Some(path) = test_data::shared_mesh("smpl_man.obj") else { return };
+    let source = mesh_io::load_path(&path, None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    let unlimited = skeletonize::Options { max_bone: 0.0, ..Default::default() };
+    let plain = skeletonize::run(contracted.clone(), &unlimited).unwrap();
+    let s = skeletonize::run(contracted, &Default::default()).unwrap();
+    let g = &s.contracted.graph;
+    let reach = g.welded.positions.iter().map(|p| p[0].abs()).fold(0.0, Real::max);
+    let mid_arm = |s: &Skeleton, side: Real| {
+        s.joints
+            .iter()
+            .map(|j| side * g.normalization.to_normalized(j.position)[0] / reach)
+            .filter(|&x| (0.3..=0.6).contains(&x))
+            .count()
+    };
+    for side in [-1.0, 1.0] {
+        let (with, without) = (mid_arm(&s, side), mid_arm(&plain, side));
+        eprintln!("smpl_man arm {side}: {with} mid-arm joints, {without} without the limit");
+        assert!(with >= 1, "arm {side}: no joint between shoulder and wrist");
+    }
+    assert!(mid_arm(&plain, -1.0) + mid_arm(&plain, 1.0) < 2, "the case this guards");
+}

@@ -47,6 +47,11 @@ struct Cli {
     /// Prune a leaf closer to its parent than this × the parent's region radius.
     #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().spur_ratio)]
     spur_ratio: f64,
+    /// Where two kept chain joints end up further apart than this × the limb's thickness,
+    /// keep the merged joint farthest off the line between them (a straight limb keeps
+    /// its elbow). 0: no limit.
+    #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().max_bone)]
+    max_bone: f64,
     /// Split a leaf whose region ends in separate tips (two extremities left on one
     /// chain): a tip counts when it stands out by this × the region's thickness in
     /// geodesic distance from the root, over at least a hemisphere's area. 0: never.
@@ -71,6 +76,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         keep_curve_skeleton: cli.keep_curve_skeleton,
         chain_angle: cli.chain_angle,
         spur_ratio: cli.spur_ratio,
+        max_bone: cli.max_bone,
         joints: cli.joints,
         ring_embedding: cli.ring_embedding,
         full_collapse: cli.full_collapse,

@@ -684,9 +684,10 @@ fn spur(
 /// than `chain_angle` is dropped, the first such joint from the chain's start each time,
 /// until every joint left bends it. Then, so that a straight limb (an arm in a T-pose)
 /// does not become one long bone, two kept joints further apart than `max_bone` × the
-/// chain's thickness (the median distance of its vertices from their contracted,
-/// near-medial positions) get back the dropped joint between them that lies farthest off
-/// the line through them, until no bone is that long or none is left to take back. A
+/// limb's thickness along the bone (the median distance from their contracted,
+/// near-medial positions of the vertices of the joints dropped between them) get back the
+/// dropped joint that lies farthest off the line through them, until no bone is that long
+/// or none is left to take back. A
 /// dropped joint hands each vertex to the nearer of the two kept joints around it.
 /// Returns the joints removed.
 fn simplify_chains(
@@ -741,18 +742,23 @@ fn simplify_chains(
             continue;
         }
         if options.max_bone > 0.0 {
-            let mut thickness: Vec<Real> = chain[1..k - 1]
-                .iter()
-                .flat_map(|&a| &nodes.members[a as usize])
-                .map(|&v| dist(surface.orig[v as usize], surface.cpos[v as usize]))
-                .collect();
-            let mid = thickness.len() / 2;
-            let r = *thickness.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
+            // The limb's thickness along a bone: over the joints it replaced.
+            let thickness = |i: usize, j: usize| {
+                let mut t: Vec<Real> = chain[i + 1..j]
+                    .iter()
+                    .flat_map(|&a| &nodes.members[a as usize])
+                    .map(|&v| dist(surface.orig[v as usize], surface.cpos[v as usize]))
+                    .collect();
+                let mid = t.len() / 2;
+                (!t.is_empty()).then(|| *t.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1)
+            };
             let mut w = 0;
             while w + 1 < kept.len() {
                 let (i, j) = (kept[w], kept[w + 1]);
                 let (a, b) = (at(i), at(j));
-                if j > i + 1 && dist(a, b) > options.max_bone * r {
+                let too_long =
+                    j > i + 1 && thickness(i, j).is_some_and(|r| dist(a, b) > options.max_bone * r);
+                if too_long {
                     let far = (i + 1..j)
                         .max_by(|&x, &y| {
                             let (dx, dy) = (

@@ -27,7 +27,7 @@ fn zero_length_bones(s: &Skeleton) -> usize {
 /// Every dev mesh gives one valid tree (the frame's validation: one root, parents before
 /// children, every welded vertex in exactly one joint) without zero-length bones. Leaves and
 /// the fraction of joints inside closed meshes are printed; on closed (or nearly closed:
-/// horse_v1987) meshes at least 95 % of joints are inside (the issue's
+/// horse_v1987, smplx) meshes at least 95 % of joints are inside (the issue's
 /// `frac_joints_outside_mesh` ≤ 0.05) and none sits on the surface.
 #[test]
 fn every_dev_mesh_gives_a_valid_tree() {
@@ -77,8 +77,8 @@ fn every_dev_mesh_gives_a_valid_tree() {
         ));
         assert!(inside.is_nan() || inside >= 0.95, "{name}: only {inside:.3} of joints inside");
         assert_eq!(on_surface, 0, "{name}: joints on the surface");
-        // One triangle short of closed after repair: still checked.
-        if name == "horse_v1987.off" {
+        // One triangle short of closed after repair, or a mouth slit: still checked.
+        if name == "horse_v1987.off" || name == "smplx_neutral.obj" {
             assert!(!inside.is_nan(), "{name} counts as enclosing");
         }
     }

@@ -714,7 +714,8 @@ fn spur(
 /// limb's thickness along the bone (the median distance from their contracted,
 /// near-medial positions of the vertices of the joints dropped between them) get back the
 /// dropped joint that lies farthest off the line through them, until no bone is that long
-/// or none is left to take back. A
+/// or none is left to take back (a limb of no measurable thickness, where contraction
+/// left the vertices in place, has no limit). A
 /// dropped joint hands each vertex to the nearer of the two kept joints around it.
 /// Returns the joints removed.
 fn simplify_chains(
@@ -783,8 +784,9 @@ fn simplify_chains(
             while w + 1 < kept.len() {
                 let (i, j) = (kept[w], kept[w + 1]);
                 let (a, b) = (at(i), at(j));
-                let too_long =
-                    j > i + 1 && thickness(i, j).is_some_and(|r| dist(a, b) > options.max_bone * r);
+                let too_long = j > i + 1
+                    && thickness(i, j)
+                        .is_some_and(|r| r > 0.0 && dist(a, b) > options.max_bone * r);
                 if too_long {
                     let far = (i + 1..j)
                         .max_by(|&x, &y| {

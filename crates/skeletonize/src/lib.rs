@@ -56,9 +56,9 @@ pub struct Options {
     pub chain_angle: Real,
     /// Prune a leaf closer to its parent than this × the parent's region radius.
     pub spur_ratio: Real,
-    /// In chain simplification, two kept joints further apart than this × the chain's
-    /// thickness keep the merged joint farthest off the line between them (a straight
-    /// limb keeps its elbow); 0: no limit.
+    /// In chain simplification, two kept joints further apart than this × the limb's
+    /// thickness along that bone keep the merged joint farthest off the line between them
+    /// (a straight limb keeps its elbow); 0: no limit.
     pub max_bone: Real,
     /// Move joints with two or more neighbours to the centre of their boundary rings (Au et
     /// al.'s embedding refinement); otherwise every joint stays at its region's centroid.
@@ -715,9 +715,8 @@ fn spur(
 /// near-medial positions of the vertices of the joints dropped between them) get back the
 /// dropped joint that lies farthest off the line through them, until no bone is that long
 /// or none is left to take back (a limb of no measurable thickness, where contraction
-/// left the vertices in place, has no limit). A
-/// dropped joint hands each vertex to the nearer of the two kept joints around it.
-/// Returns the joints removed.
+/// left the vertices in place, has no limit). A dropped joint hands each vertex to the
+/// nearer of the two kept joints around it. Returns the joints removed.
 fn simplify_chains(
     nodes: &mut Nodes,
     surface: &Surface,

@@ -280,7 +280,8 @@ pub struct SkeletonReport {
     pub curve_nodes: u64,
     /// Curve-skeleton nodes merged away (straight chain links, short spurs).
     pub merged_nodes: u64,
-    /// Nodes whose surface centroid fell outside the closed mesh and were moved inside.
+    /// Joints whose region's centroid fell outside the closed mesh (or lay on it: a region
+    /// of up to three vertices) and that were placed inside instead.
     pub moved_inside: u64,
     /// Joints added where a leaf's region ended in two or more separate tips.
     pub tips_split: u64,

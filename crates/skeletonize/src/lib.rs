@@ -154,16 +154,8 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     let area = vertex_areas(orig, tris);
     let inside = encloses(&contracted).then(|| InsideTester::new(orig, tris));
     let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref() };
-    let mut moved_inside = 0u64;
-    let centre: Vec<Vec3> = curve
-        .members
-        .iter()
-        .map(|ms| {
-            let (c, moved) = surface.place(ms);
-            moved_inside += moved as u64;
-            c
-        })
-        .collect();
+    let (centre, moved): (Vec<Vec3>, Vec<bool>) =
+        curve.members.iter().map(|ms| surface.place(ms)).unzip();
     let volume: Vec<Real> =
         curve.members.iter().zip(&centre).map(|(ms, &c)| surface.volume(ms, c)).collect();
     let root = (0..m).max_by(|&a, &b| volume[a].total_cmp(&volume[b]).then(b.cmp(&a))).unwrap_or(0);
@@ -217,26 +209,37 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     // 6. Simplify: the tree as parent links over nodes; merged nodes hand their members on.
     // Leaves holding separate tips are split first when an exact count is asked for (the
     // count then merges the shortest bones), after chain merging and spur pruning otherwise.
+    // A node that took over merged nodes' vertices moves to the centre of its new region.
     let removed = vec![false; m];
-    let mut nodes =
-        Nodes { members: curve.members, parent: parent_node, removed, centre, volume, order };
+    let mut nodes = Nodes {
+        members: curve.members,
+        parent: parent_node,
+        removed,
+        centre,
+        volume,
+        moved,
+        order,
+    };
     let mut merged_nodes = 0u64;
     let mut tips_split = 0;
     if options.joints.is_none() && !options.keep_curve_skeleton {
+        let before = nodes.sizes();
         merged_nodes = simplify(&mut nodes, &surface, options, contracted.proxy.is_some());
+        nodes.replace_grown(&surface, &before);
     }
     if options.tip_persistence > 0.0 && (options.joints.is_some() || !options.keep_curve_skeleton) {
         let graph = Graph::new(orig, g.edges.iter().map(|e| [e.a, e.b]));
-        let (added, moved) =
-            split_tips(&mut nodes, &surface, &graph, root as u32, options.tip_persistence);
-        tips_split = added;
-        moved_inside += moved;
+        tips_split = split_tips(&mut nodes, &surface, &graph, root as u32, options.tip_persistence);
     }
     if let Some(target) = options.joints {
         let alive = nodes.members.len();
+        let before = nodes.sizes();
         merged_nodes = merge_to_count(&mut nodes, target.min(alive));
+        nodes.replace_grown(&surface, &before);
     }
-    let Nodes { members, parent: parent_node, removed, centre, volume, order } = nodes;
+    let moved_inside =
+        (0..nodes.members.len()).filter(|&a| !nodes.removed[a] && nodes.moved[a]).count() as u64;
+    let Nodes { members, parent: parent_node, removed, centre, volume, order, .. } = nodes;
     let order: Vec<u32> = order.into_iter().filter(|&a| !removed[a as usize]).collect();
 
     // Joints in BFS order; a node at its parent's position joins the parent.
@@ -384,21 +387,35 @@ struct Nodes {
     removed: Vec<bool>,
     centre: Vec<Vec3>,
     volume: Vec<Real>,
+    /// Whether `Surface::place` moved the node inside the surface.
+    moved: Vec<bool>,
     order: Vec<u32>,
+}
+
+impl Nodes {
+    fn sizes(&self) -> Vec<usize> {
+        self.members.iter().map(Vec::len).collect()
+    }
+
+    /// Places again (position, volume) every node still alive whose region grew since
+    /// `before` (merging only ever hands vertices to the nodes that stay).
+    fn replace_grown(&mut self, surface: &Surface, before: &[usize]) {
+        for (a, &n) in before.iter().enumerate() {
+            if !self.removed[a] && self.members[a].len() != n {
+                let (c, moved) = surface.place(&self.members[a]);
+                self.volume[a] = surface.volume(&self.members[a], c);
+                self.centre[a] = c;
+                self.moved[a] = moved;
+            }
+        }
+    }
 }
 
 /// Splits every leaf whose region holds two or more separate tips (module `tips`): the leaf
 /// keeps the shared stem and gets one child per tip. A tip is separate when its
 /// persistence is at least `ratio` × the region's thickness (the median distance of its
-/// vertices from their contracted, near-medial positions). Returns the nodes added and how
-/// many of them were moved inside.
-fn split_tips(
-    nodes: &mut Nodes,
-    surface: &Surface,
-    graph: &Graph,
-    root: u32,
-    ratio: Real,
-) -> (u64, u64) {
+/// vertices from their contracted, near-medial positions). Returns the nodes added.
+fn split_tips(nodes: &mut Nodes, surface: &Surface, graph: &Graph, root: u32, ratio: Real) -> u64 {
     let m = nodes.members.len();
     let mut has_child = vec![false; m];
     for a in 0..m {
@@ -420,7 +437,7 @@ fn split_tips(
     let Some(source) = (0..surface.orig.len() as u32).min_by(|&a, &b| {
         dist(surface.orig[a as usize], c).total_cmp(&dist(surface.orig[b as usize], c))
     }) else {
-        return (0, 0);
+        return 0;
     };
     let mut height = vec![0.0; surface.orig.len()];
     graph.distances(&[(source, 0.0)], &mut height, &mut rig_geom::Heap::default());
@@ -430,7 +447,7 @@ fn split_tips(
         }
     }
     let mut local = vec![u32::MAX; surface.orig.len()];
-    let (mut added, mut moved) = (0, 0);
+    let mut added = 0;
     for a in leaves {
         let au = a as usize;
         let mut thickness: Vec<Real> = nodes.members[au]
@@ -456,22 +473,23 @@ fn split_tips(
         let mut new_nodes = Vec::new();
         for part in split.parts {
             let (c, was_moved) = surface.place(&part);
-            moved += was_moved as u64;
             new_nodes.push(nodes.members.len() as u32);
             nodes.volume.push(surface.volume(&part, c));
             nodes.centre.push(c);
+            nodes.moved.push(was_moved);
             nodes.members.push(part);
             nodes.parent.push(a);
             nodes.removed.push(false);
             added += 1;
         }
-        let (c, _) = surface.place(&split.stem);
+        let (c, was_moved) = surface.place(&split.stem);
         nodes.volume[au] = surface.volume(&split.stem, c);
         nodes.centre[au] = c;
+        nodes.moved[au] = was_moved;
         nodes.members[au] = split.stem;
         nodes.order.splice(at..at, new_nodes);
     }
-    (added, moved)
+    added
 }
 
 /// Au et al.'s embedding refinement: a joint with two or more tree neighbours moves to

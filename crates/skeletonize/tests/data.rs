@@ -86,6 +86,46 @@ fn every_dev_mesh_gives_a_valid_tree() {
     assert!(rows.len() >= 16);
 }
 
+/// Every joint sits at the centre of the region it represents — after chain merging and
+/// spur pruning too, which hand a merged joint's vertices to the joints that stay: at the
+/// centroid of its vertices' original positions or, where that is not inside a closed
+/// mesh (or is on it: three vertices or fewer), at the centroid of their contracted
+/// positions or at one of them.
+#[test]
+fn joints_sit_at_the_centre_of_their_regions() {
+    let mut paths =
+        vec![test_data::fixture("cat_lowres.obj"), test_data::fixture("hand_lowres.obj")];
+    paths.extend(test_data::shared_mesh("smpl_man.obj"));
+    for path in paths {
+        let s = skeleton_of(&path);
+        let g = &s.contracted.graph;
+        let (orig, cpos) = (&g.welded.positions, &s.contracted.positions);
+        let centroid = |p: &[[f64; 3]], vs: &[u32]| {
+            let sum = vs.iter().fold([0.0; 3], |acc, &v| rig_geom::add(acc, p[v as usize]));
+            rig_geom::scale(sum, 1.0 / vs.len() as f64)
+        };
+        let tester = skeletonize::encloses(&s.contracted)
+            .then(|| InsideTester::new(&g.welded.positions, &g.welded.triangles));
+        let off: Vec<&str> = s
+            .joints
+            .iter()
+            .filter(|j| {
+                let at = g.normalization.to_normalized(j.position);
+                let near = |q: [f64; 3]| rig_geom::dist(q, at) < 1e-9;
+                let c = centroid(orig, &j.vertices);
+                let fallback =
+                    tester.as_ref().is_some_and(|t| j.vertices.len() < 4 || !t.contains(c))
+                        && (near(centroid(cpos, &j.vertices))
+                            || j.vertices.iter().any(|&v| near(cpos[v as usize])));
+                !(near(c) || fallback)
+            })
+            .map(|j| j.name.as_str())
+            .collect();
+        let name = path.file_name().unwrap().to_string_lossy();
+        assert!(off.is_empty(), "{name}: joints away from their region's centre: {off:?}");
+    }
+}
+
 #[test]
 fn genus_one_loop_is_cut_and_reported() {
     let s = skeleton_of(&test_data::fixture("bob_small.ply"));

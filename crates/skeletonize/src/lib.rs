@@ -20,8 +20,9 @@
 //!    two bones bend less than `chain_angle` is merged away (its vertices go to the nearer
 //!    of its neighbours) — except where that would leave a bone longer than `max_bone` ×
 //!    the limb's thickness, which keeps the joint farthest off it (a straight arm keeps an
-//!    elbow); then a leaf whose region ends in two or more separate tips gets a child per
-//!    tip (module `tips`, `tip_persistence`).
+//!    elbow); a joint that took over merged joints' vertices is placed again as in 3; then
+//!    a leaf whose region ends in two or more separate tips gets a child per tip (module
+//!    `tips`, `tip_persistence`).
 //!
 //! `--joints N` splits leaves at separate tips first, then merges the shortest bones (child into parent) down to N; above the curve
 //! skeleton's size it splits the longest bones at their middle instead.

@@ -10,7 +10,6 @@
 //! half-edge, one as its target) gives lazy invalidation: O(n log n).
 
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 use rig_geom::{cross, dist, norm, sub, FastSet, Real, Vec3};
 
@@ -170,8 +169,8 @@ impl Complex {
     /// Collapses until no face is left; returns the curve skeleton.
     pub(crate) fn run(mut self, w_shape: Real, w_sampling: Real) -> Curve {
         type Entry = Reverse<(u64, u32, u32, u32, u32)>;
-        let mut heap: BinaryHeap<Entry> = BinaryHeap::new();
-        let push = |c: &Complex, heap: &mut BinaryHeap<Entry>, i: u32, j: u32| {
+        let mut heap: QuadHeap<Entry> = QuadHeap::default();
+        let push = |c: &Complex, heap: &mut QuadHeap<Entry>, i: u32, j: u32| {
             if c.bounds_a_face(i, j) {
                 let cost = c.cost(i, j, w_shape, w_sampling);
                 heap.push(Reverse((
@@ -313,9 +312,91 @@ impl Complex {
     }
 }
 
+/// A max-heap with four children per node: half the levels of a binary heap, which is
+/// what a pop on a heap of millions of entries pays for in cache misses. Pops in the same
+/// order as `std::collections::BinaryHeap` for a total order.
+struct QuadHeap<T> {
+    items: Vec<T>,
+}
+
+impl<T> Default for QuadHeap<T> {
+    fn default() -> Self {
+        QuadHeap { items: Vec::new() }
+    }
+}
+
+impl<T: Ord + Copy> QuadHeap<T> {
+    fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    fn push(&mut self, item: T) {
+        let mut k = self.items.len();
+        self.items.push(item);
+        while k > 0 {
+            let p = (k - 1) / 4;
+            if self.items[p] >= item {
+                break;
+            }
+            self.items[k] = self.items[p];
+            k = p;
+        }
+        self.items[k] = item;
+    }
+
+    fn pop(&mut self) -> Option<T> {
+        let last = self.items.pop()?;
+        let n = self.items.len();
+        if n == 0 {
+            return Some(last);
+        }
+        let top = self.items[0];
+        let mut k = 0;
+        loop {
+            let first = 4 * k + 1;
+            if first >= n {
+                break;
+            }
+            let mut best = first;
+            for c in first + 1..(first + 4).min(n) {
+                if self.items[c] > self.items[best] {
+                    best = c;
+                }
+            }
+            if self.items[best] <= last {
+                break;
+            }
+            self.items[k] = self.items[best];
+            k = best;
+        }
+        self.items[k] = last;
+        Some(top)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quad_heap_pops_like_the_binary_heap() {
+        let mut q = QuadHeap::default();
+        let mut b = std::collections::BinaryHeap::new();
+        let mut x: u64 = 12345;
+        for round in 0..5000u64 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let item = ((x >> 40) % 997, round);
+            q.push(item);
+            b.push(item);
+            if x % 3 == 0 {
+                assert_eq!(q.pop(), b.pop());
+            }
+        }
+        while let Some(item) = b.pop() {
+            assert_eq!(q.pop(), Some(item));
+        }
+        assert!(q.is_empty() && q.pop().is_none());
+    }
 
     #[test]
     fn quadric_measures_squared_distance_to_the_edge_line() {

@@ -67,7 +67,7 @@ pub struct Options {
     /// 0.036 vs 0.027 on webxr_hand_left, 0.086 vs 0.079 on the elephant).
     pub ring_embedding: bool,
     /// Collapse the full contracted mesh even when `contract` ran on a proxy (slow on
-    /// large meshes: koala_1600k 45 s instead of 1.2 s).
+    /// large meshes: koala_1600k 28 s instead of 1.1 s).
     pub full_collapse: bool,
     /// Split a leaf whose region holds tips that stand out this far: persistence of the
     /// geodesic distance from the root, relative to the region's thickness (see `tips`);

@@ -31,7 +31,7 @@ tasks:
   bench [--quick]                         criterion benches (skipped with --quick),
                                           then a size-series table of the stage binaries
   golden                                  regenerate the golden outputs the tests compare
-  score [--only skin|full|nogt] [--skeletonize ARG]... [SKINWEIGHTS OPTIONS...]
+  score [--only skin|full|default|nogt] [--skeletonize ARG]... [SKINWEIGHTS OPTIONS...]
                                           rig the dev rigs and score them with
                                           ../shared/tools/score_rig.py (markdown tables)
 ";

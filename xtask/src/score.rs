@@ -5,6 +5,8 @@
 //!   mesh), so skin quality is measured apart from skeleton quality;
 //! - `full`: the whole pipeline with `--joints` = the ground truth's joint count, scored
 //!   against the ground truth (skeleton and skin);
+//! - `default`: the whole pipeline with the default skeleton (its own joint count), scored
+//!   against the ground truth — what a user gets without `--joints`;
 //! - `nogt`: the whole pipeline on every dev mesh, no-ground-truth metrics.
 //!
 //! Extra arguments go to `skinweights` (e.g. `--distance-to joints --falloff 4`);
@@ -121,7 +123,8 @@ fn gt_joint_count(gt: &Path) -> Result<usize, String> {
 }
 
 pub fn run(args: &[String]) -> Result<(), String> {
-    let mut tables = vec!["skin", "full", "nogt"];
+    const TABLES: [&str; 4] = ["skin", "full", "default", "nogt"];
+    let mut tables = TABLES.to_vec();
     let mut skin_args = Vec::new();
     let mut skel_args = Vec::new();
     let mut it = args.iter();
@@ -131,7 +134,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
                 skel_args.push(it.next().ok_or("--skeletonize needs an argument")?.clone());
             }
             "--only" => {
-                let t = it.next().ok_or("--only needs skin, full or nogt")?;
+                let t = it.next().filter(|t| TABLES.contains(&t.as_str()));
+                let t = t.ok_or("--only needs skin, full, default or nogt")?;
                 tables.retain(|x| x == t);
             }
             _ => skin_args.push(a.clone()),
@@ -158,6 +162,49 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let result = tables_run(&ctx, &tables, &shared.join("data"));
     let _ = std::fs::remove_dir_all(&ctx.tmp);
     result
+}
+
+/// The whole pipeline scored against each dev rig's ground truth: with `--joints` = the
+/// ground truth's count (`exact`), or with the default skeleton (counts differ; the table
+/// says both).
+fn gt_table(ctx: &Ctx, data: &Path, exact: bool) -> Result<(), String> {
+    match exact {
+        true => println!("\n### whole pipeline, `--joints` = the ground truth's count\n"),
+        false => println!("\n### whole pipeline, default skeleton, against the ground truth\n"),
+    }
+    println!("| rig | joints | cd_j2j | cd_j2b | cd_b2b | iou | skin precision | recall | avg_l1 | retarget_avg |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let tag = if exact { "full" } else { "default" };
+    for (dir, mesh, gt, weighted) in RIGS {
+        let d = data.join("rigged").join(dir);
+        let n = gt_joint_count(&d.join(gt))?;
+        let dae = match ctx.rig(&d.join(mesh), &format!("{dir}-{tag}"), exact.then_some(n), None) {
+            Ok(p) => p,
+            Err(e) => {
+                println!("| {dir} | {n} | {e} | | | | | | | |");
+                continue;
+            }
+        };
+        let s = ctx.score(Some(&d.join(gt)), &dae, &format!("{dir}-{tag}"))?;
+        let k = |m: &str| num(&s, &["skeleton", m]);
+        let w = |m: &str| if weighted { num(&s, &["skinning", m]) } else { "-".into() };
+        let joints = match exact {
+            true => n.to_string(),
+            false => format!("{} / {n}", k("n_joints_pred")),
+        };
+        println!(
+            "| {dir} | {joints} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            k("cd_j2j"),
+            k("cd_j2b"),
+            k("cd_b2b"),
+            k("iou"),
+            w("precision"),
+            w("recall"),
+            w("avg_l1"),
+            w("retarget_avg")
+        );
+    }
+    Ok(())
 }
 
 fn tables_run(ctx: &Ctx, tables: &[&str], data: &Path) -> Result<(), String> {
@@ -187,34 +234,9 @@ fn tables_run(ctx: &Ctx, tables: &[&str], data: &Path) -> Result<(), String> {
             );
         }
     }
-    if tables.contains(&"full") {
-        println!("\n### whole pipeline, `--joints` = the ground truth's count\n");
-        println!("| rig | joints | cd_j2j | cd_j2b | cd_b2b | iou | skin precision | recall | avg_l1 | retarget_avg |");
-        println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-        for (dir, mesh, gt, weighted) in RIGS {
-            let d = data.join("rigged").join(dir);
-            let n = gt_joint_count(&d.join(gt))?;
-            let dae = match ctx.rig(&d.join(mesh), &format!("{dir}-full"), Some(n), None) {
-                Ok(p) => p,
-                Err(e) => {
-                    println!("| {dir} | {n} | {e} | | | | | | | |");
-                    continue;
-                }
-            };
-            let s = ctx.score(Some(&d.join(gt)), &dae, &format!("{dir}-full"))?;
-            let k = |m: &str| num(&s, &["skeleton", m]);
-            let w = |m: &str| if weighted { num(&s, &["skinning", m]) } else { "-".into() };
-            println!(
-                "| {dir} | {n} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                k("cd_j2j"),
-                k("cd_j2b"),
-                k("cd_b2b"),
-                k("iou"),
-                w("precision"),
-                w("recall"),
-                w("avg_l1"),
-                w("retarget_avg")
-            );
+    for (table, exact) in [("full", true), ("default", false)] {
+        if tables.contains(&table) {
+            gt_table(ctx, data, exact)?;
         }
     }
     if tables.contains(&"nogt") {

@@ -61,6 +61,25 @@ fn in_range(
     Ok(())
 }
 
+/// Every entry of `ids` (one per `what`) is below `len`.
+fn ids_in_range(
+    what: &'static str,
+    ids: &[u32],
+    target: &'static str,
+    len: usize,
+) -> Result<(), ValidationError> {
+    match ids.iter().position(|&v| v as usize >= len) {
+        Some(index) => Err(ValidationError::IndexOutOfRange {
+            what,
+            index,
+            target,
+            value: ids[index].into(),
+            len,
+        }),
+        None => Ok(()),
+    }
+}
+
 fn corners(
     what: &'static str,
     corners: &[[u32; 3]],
@@ -96,15 +115,7 @@ impl Validate for WeldedMesh {
         finite("welded position", &self.positions)?;
         in_range("welded triangle", &self.triangles, "vertex", self.positions.len())?;
         let len = self.positions.len();
-        if let Some(index) = self.vertex_of_source.iter().position(|&v| v as usize >= len) {
-            return Err(ValidationError::IndexOutOfRange {
-                what: "source vertex",
-                index,
-                target: "welded vertex",
-                value: self.vertex_of_source[index].into(),
-                len,
-            });
-        }
+        ids_in_range("source vertex", &self.vertex_of_source, "welded vertex", len)?;
         Ok(())
     }
 }
@@ -186,15 +197,7 @@ impl Validate for Contracted {
                     expected: n,
                 });
             }
-            if let Some(index) = px.vertex_of.iter().position(|&v| v as usize >= m) {
-                return Err(ValidationError::IndexOutOfRange {
-                    what: "welded vertex",
-                    index,
-                    target: "proxy vertex",
-                    value: px.vertex_of[index].into(),
-                    len: m,
-                });
-            }
+            ids_in_range("welded vertex", &px.vertex_of, "proxy vertex", m)?;
             in_range("proxy triangle", &px.triangles, "proxy vertex", m)?;
             for (index, e) in px.edges.iter().enumerate() {
                 if e[0] >= e[1] || e[1] as usize >= m {

@@ -286,7 +286,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         }
     }
     if options.ring_embedding {
-        refine_embedding(&mut joints, &joint_of_vertex, &contracted);
+        refine_embedding(&mut joints, &joint_of_vertex, &contracted, inside.as_ref());
     }
     let report = SkeletonReport {
         short_edge_threshold: threshold,
@@ -347,6 +347,15 @@ struct Surface<'a> {
 }
 
 impl Surface<'_> {
+    /// A limb's thickness over these vertices: the median distance from their original to
+    /// their contracted, near-medial positions (`None` for no vertices).
+    fn thickness(&self, vs: impl Iterator<Item = u32>) -> Option<Real> {
+        let mut t: Vec<Real> =
+            vs.map(|v| dist(self.orig[v as usize], self.cpos[v as usize])).collect();
+        let mid = t.len() / 2;
+        (!t.is_empty()).then(|| *t.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1)
+    }
+
     /// Where a node with these vertices sits: the centroid of their original positions.
     /// The centroid of a curved surface patch (an ear, a bent paw) can fall outside a
     /// closed mesh: then the centroid of their contracted positions, which medial
@@ -451,15 +460,7 @@ fn split_tips(nodes: &mut Nodes, surface: &Surface, graph: &Graph, root: u32, ra
     let mut added = 0;
     for a in leaves {
         let au = a as usize;
-        let mut thickness: Vec<Real> = nodes.members[au]
-            .iter()
-            .map(|&v| dist(surface.orig[v as usize], surface.cpos[v as usize]))
-            .collect();
-        if thickness.is_empty() {
-            continue;
-        }
-        let mid = thickness.len() / 2;
-        let r = *thickness.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
+        let Some(r) = surface.thickness(nodes.members[au].iter().copied()) else { continue };
         // A tube of radius r capped above the saddle: at least a hemisphere's area.
         let t = tips::Thresholds {
             min_persistence: ratio * r,
@@ -499,7 +500,12 @@ fn split_tips(nodes: &mut Nodes, surface: &Surface, graph: &Graph, root: u32, ra
 /// surface) — the middle of the limb's cross-sections rather than the centroid of a patch
 /// that may lean to one side. Leaves keep the centroid of their region. On a closed mesh a
 /// position outside the surface is not taken.
-fn refine_embedding(joints: &mut [Joint], joint_of_vertex: &[u32], contracted: &Contracted) {
+fn refine_embedding(
+    joints: &mut [Joint],
+    joint_of_vertex: &[u32],
+    contracted: &Contracted,
+    inside: Option<&InsideTester>,
+) {
     let g = &contracted.graph;
     let orig = &g.welded.positions;
     // ring (a < b) -> (Σ midpoint · length, Σ length)
@@ -519,7 +525,6 @@ fn refine_embedding(joints: &mut [Joint], joint_of_vertex: &[u32], contracted: &
         r.0 = rig_geom::add(r.0, mid);
         r.1 += len;
     }
-    let inside = encloses(contracted).then(|| InsideTester::new(orig, &g.welded.triangles));
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); joints.len()];
     for (j, joint) in joints.iter().enumerate() {
         if let Some(p) = joint.parent {
@@ -546,7 +551,7 @@ fn refine_embedding(joints: &mut [Joint], joint_of_vertex: &[u32], contracted: &
             continue;
         }
         let p = rig_geom::scale(sum, 1.0 / weight);
-        if inside.as_ref().is_none_or(|t| t.contains(p)) {
+        if inside.is_none_or(|t| t.contains(p)) {
             joint.position = g.normalization.to_user(p);
         }
     }
@@ -790,13 +795,8 @@ fn simplify_chains(
         if options.max_bone > 0.0 {
             // The limb's thickness along a bone: over the joints it replaced.
             let thickness = |i: usize, j: usize| {
-                let mut t: Vec<Real> = chain[i + 1..j]
-                    .iter()
-                    .flat_map(|&a| &nodes.members[a as usize])
-                    .map(|&v| dist(surface.orig[v as usize], surface.cpos[v as usize]))
-                    .collect();
-                let mid = t.len() / 2;
-                (!t.is_empty()).then(|| *t.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1)
+                let vs = chain[i + 1..j].iter().flat_map(|&a| &nodes.members[a as usize]);
+                surface.thickness(vs.copied())
             };
             let mut w = 0;
             while w + 1 < kept.len() {

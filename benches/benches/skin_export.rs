@@ -1,11 +1,11 @@
-//! Criterion benches of stage 4 (`skinweights`, both distance modes) and stage 5
-//! (`collada-write`, into memory) on the cat fixture and, when `../shared/data` is present,
-//! koala_100k with a 30-joint skeleton (the reference case).
+//! Criterion benches of stage 4 (`skinweights`: bone heat, and geodesic weights in both
+//! distance modes) and stage 5 (`collada-write`, into memory) on the cat fixture and, when
+//! `../shared/data` is present, koala_100k with a 30-joint skeleton (the reference case).
 
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use rig_ir::DistanceTo;
+use rig_ir::{DistanceTo, SkinMethod};
 
 fn skeleton(path: &Path, joints: Option<usize>) -> rig_ir::Skeleton {
     let graph =
@@ -27,9 +27,18 @@ fn bench(c: &mut Criterion) {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let s = skeleton(path, *joints);
         let label = format!("{name} ({} joints)", s.joints.len());
+        let heat = skinweights::Options::default();
+        skin.bench_function(BenchmarkId::new("heat", &label), |b| {
+            b.iter(|| skinweights::run(s.clone(), &heat).unwrap())
+        });
         for mode in [DistanceTo::Bones, DistanceTo::Joints] {
-            let options = skinweights::Options { distance_to: mode, ..Default::default() };
-            skin.bench_function(BenchmarkId::new(mode.name(), &label), |b| {
+            let options = skinweights::Options {
+                method: SkinMethod::Geodesic,
+                distance_to: mode,
+                ..Default::default()
+            };
+            let id = format!("geodesic-{}", mode.name());
+            skin.bench_function(BenchmarkId::new(id, &label), |b| {
                 b.iter(|| skinweights::run(s.clone(), &options).unwrap())
             });
         }

@@ -25,13 +25,15 @@ tasks:
   pipeline [MESH] [-o OUT] [--keep DIR]   rig MESH (default: fixtures/cat_lowres.obj)
                                           into OUT (default: out/<mesh>.dae); --keep
                                           keeps every frame and a picture of each
-    [--joints N] [--skeleton FILE] [--distance-to joints|bones]
+    [--joints N] [--skeleton FILE] [--method heat|geodesic] [--heat-strength C]
+    [--distance-to joints|bones]
     [--demo-animation] [--collada-version 1.5.0|1.4.1] [--up-axis x|y|z]
                                           passed on to the stage they belong to
   bench [--quick]                         criterion benches (skipped with --quick),
                                           then a size-series table of the stage binaries
   golden                                  regenerate the golden outputs the tests compare
-  score [--only skin|full|default|nogt] [--skeletonize ARG]... [SKINWEIGHTS OPTIONS...]
+  score [--only skin|full|default|nogt] [--method heat|geodesic]... [--skeletonize ARG]...
+        [SKINWEIGHTS OPTIONS...]
                                           rig the dev rigs and score them with
                                           ../shared/tools/score_rig.py (markdown tables)
 ";

@@ -24,9 +24,11 @@ fn extra_for<'a>(extra: &'a [(&'static str, String)], stage: &str) -> Vec<&'a st
 
 /// Pipeline options handed on to a stage: (our flag, stage, its flag, what the value is —
 /// `None` for a switch).
-const FORWARDED: [(&str, &str, &str, Option<&str>); 6] = [
+const FORWARDED: [(&str, &str, &str, Option<&str>); 8] = [
     ("--joints", "skeletonize", "--joints", Some("a joint count")),
     ("--skeleton", "skinweights", "--skeleton", Some("a skeleton file")),
+    ("--method", "skinweights", "--method", Some("heat or geodesic")),
+    ("--heat-strength", "skinweights", "--heat-strength", Some("a number")),
     ("--distance-to", "skinweights", "--distance-to", Some("joints or bones")),
     ("--demo-animation", "collada-write", "--demo-animation", None),
     ("--collada-version", "collada-write", "--version", Some("a COLLADA version")),

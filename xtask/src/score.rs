@@ -9,8 +9,10 @@
 //!   against the ground truth — what a user gets without `--joints`;
 //! - `nogt`: the whole pipeline on every dev mesh, no-ground-truth metrics.
 //!
-//! Extra arguments go to `skinweights` (e.g. `--distance-to joints --falloff 4`);
-//! `--skeletonize ARG` hands one argument to `skeletonize` instead.
+//! Every table has a row per skinning method: `--method M` (repeatable) picks them, by
+//! default bone heat and the paper's geodesic weights. Extra arguments go to `skinweights`
+//! (e.g. `--heat-strength 2`, `--distance-to joints --falloff 4`); `--skeletonize ARG`
+//! hands one argument to `skeletonize` instead.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -18,9 +20,10 @@ use std::process::{Command, Stdio};
 use crate::{build_release, root, run_ok};
 
 /// (rig folder, bind mesh, ground truth, has weights)
-const RIGS: [(&str, &str, &str, bool); 5] = [
+const RIGS: [(&str, &str, &str, bool); 6] = [
     ("webxr_hand_left", "webxr_hand_left_bind.obj", "webxr_hand_left_gt.json", true),
     ("elephant", "elephant_bind.obj", "elephant_gt.json", true),
+    ("arm", "arm_bind.obj", "arm_gt.json", true),
     ("test_animation", "test_animation_bind.obj", "test_animation_gt.json", false),
     ("riggedsimple", "riggedsimple_bind.obj", "riggedsimple_gt.json", true),
     ("simpleskin", "simpleskin_bind.obj", "simpleskin_gt.json", true),
@@ -33,6 +36,7 @@ struct Ctx {
     tmp: PathBuf,
     skin_args: Vec<String>,
     skel_args: Vec<String>,
+    methods: Vec<String>,
 }
 
 impl Ctx {
@@ -48,12 +52,14 @@ impl Ctx {
         &self,
         mesh: &Path,
         tag: &str,
+        method: &str,
         joints: Option<usize>,
         skeleton: Option<&Path>,
     ) -> Result<PathBuf, String> {
         let t = |ext: &str| self.tmp.join(format!("{tag}.{ext}"));
         self.stage("mesh-graph", mesh, &t("graph"), &[])?;
-        let mut skin_args = self.skin_args.clone();
+        let mut skin_args = vec!["--method".to_string(), method.to_string()];
+        skin_args.extend(self.skin_args.iter().cloned());
         let skin_input = match skeleton {
             Some(s) => {
                 skin_args.push("--skeleton".into());
@@ -108,6 +114,8 @@ fn num(v: &serde_json::Value, path: &[&str]) -> String {
     }
     match cur.as_f64() {
         Some(x) if x.fract() == 0.0 && x.abs() < 1e9 => format!("{x}"),
+        // Deformation errors are a few thousandths: keep a fourth digit there.
+        Some(x) if x.abs() < 0.01 => format!("{x:.4}"),
         Some(x) => format!("{x:.3}"),
         None => match cur.as_bool() {
             Some(b) => b.to_string(),
@@ -127,9 +135,14 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let mut tables = TABLES.to_vec();
     let mut skin_args = Vec::new();
     let mut skel_args = Vec::new();
+    let mut methods = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
+            "--method" => {
+                let m = it.next().filter(|m| ["heat", "geodesic"].contains(&m.as_str()));
+                methods.push(m.ok_or("--method needs heat or geodesic")?.clone());
+            }
             "--skeletonize" => {
                 skel_args.push(it.next().ok_or("--skeletonize needs an argument")?.clone());
             }
@@ -157,8 +170,18 @@ pub fn run(args: &[String]) -> Result<(), String> {
         build_release(&["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"])?;
     let tmp = std::env::temp_dir().join(format!("meshrig-score-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
-    let ctx =
-        Ctx { bin, python, scorer: shared.join("tools/score_rig.py"), tmp, skin_args, skel_args };
+    if methods.is_empty() {
+        methods = vec!["heat".into(), "geodesic".into()];
+    }
+    let ctx = Ctx {
+        bin,
+        python,
+        scorer: shared.join("tools/score_rig.py"),
+        tmp,
+        skin_args,
+        skel_args,
+        methods,
+    };
     let result = tables_run(&ctx, &tables, &shared.join("data"));
     let _ = std::fs::remove_dir_all(&ctx.tmp);
     result
@@ -172,37 +195,45 @@ fn gt_table(ctx: &Ctx, data: &Path, exact: bool) -> Result<(), String> {
         true => println!("\n### whole pipeline, `--joints` = the ground truth's count\n"),
         false => println!("\n### whole pipeline, default skeleton, against the ground truth\n"),
     }
-    println!("| rig | joints | cd_j2j | cd_j2b | cd_b2b | iou | skin precision | recall | avg_l1 | retarget_avg |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| rig | method | joints | cd_j2j | cd_j2b | cd_b2b | iou | skin precision | recall | avg_l1 | retarget_avg |");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let tag = if exact { "full" } else { "default" };
     for (dir, mesh, gt, weighted) in RIGS {
-        let d = data.join("rigged").join(dir);
-        let n = gt_joint_count(&d.join(gt))?;
-        let dae = match ctx.rig(&d.join(mesh), &format!("{dir}-{tag}"), exact.then_some(n), None) {
-            Ok(p) => p,
-            Err(e) => {
-                println!("| {dir} | {n} | {e} | | | | | | | |");
-                continue;
-            }
-        };
-        let s = ctx.score(Some(&d.join(gt)), &dae, &format!("{dir}-{tag}"))?;
-        let k = |m: &str| num(&s, &["skeleton", m]);
-        let w = |m: &str| if weighted { num(&s, &["skinning", m]) } else { "-".into() };
-        let joints = match exact {
-            true => n.to_string(),
-            false => format!("{} / {n}", k("n_joints_pred")),
-        };
-        println!(
-            "| {dir} | {joints} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            k("cd_j2j"),
-            k("cd_j2b"),
-            k("cd_b2b"),
-            k("iou"),
-            w("precision"),
-            w("recall"),
-            w("avg_l1"),
-            w("retarget_avg")
-        );
+        for method in &ctx.methods {
+            let d = data.join("rigged").join(dir);
+            let n = gt_joint_count(&d.join(gt))?;
+            let dae = match ctx.rig(
+                &d.join(mesh),
+                &format!("{dir}-{tag}"),
+                method,
+                exact.then_some(n),
+                None,
+            ) {
+                Ok(p) => p,
+                Err(e) => {
+                    println!("| {dir} | {method} | {n} | {e} | | | | | | | |");
+                    continue;
+                }
+            };
+            let s = ctx.score(Some(&d.join(gt)), &dae, &format!("{dir}-{tag}"))?;
+            let k = |m: &str| num(&s, &["skeleton", m]);
+            let w = |m: &str| if weighted { num(&s, &["skinning", m]) } else { "-".into() };
+            let joints = match exact {
+                true => n.to_string(),
+                false => format!("{} / {n}", k("n_joints_pred")),
+            };
+            println!(
+                "| {dir} | {method} | {joints} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                k("cd_j2j"),
+                k("cd_j2b"),
+                k("cd_b2b"),
+                k("iou"),
+                w("precision"),
+                w("recall"),
+                w("avg_l1"),
+                w("retarget_avg")
+            );
+        }
     }
     Ok(())
 }
@@ -212,26 +243,34 @@ fn tables_run(ctx: &Ctx, tables: &[&str], data: &Path) -> Result<(), String> {
 
     if tables.contains(&"skin") {
         println!("\n### skin weights on the ground-truth skeleton\n");
-        println!("| rig | joints | precision | recall | avg_l1 | retarget_avg | retarget_max | bestfit_avg |");
-        println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+        println!("| rig | method | joints | precision | recall | avg_l1 | retarget_avg | retarget_max | bestfit_avg |");
+        println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
         for (dir, mesh, gt, weighted) in RIGS {
             if !weighted {
                 continue;
             }
-            let d = data.join("rigged").join(dir);
-            let dae = ctx.rig(&d.join(mesh), &format!("{dir}-skin"), None, Some(&d.join(gt)))?;
-            let s = ctx.score(Some(&d.join(gt)), &dae, &format!("{dir}-skin"))?;
-            let k = |m: &str| num(&s, &["skinning", m]);
-            println!(
-                "| {dir} | {} | {} | {} | {} | {} | {} | {} |",
-                num(&s, &["skeleton", "n_joints_gt"]),
-                k("precision"),
-                k("recall"),
-                k("avg_l1"),
-                k("retarget_avg"),
-                k("retarget_max"),
-                k("bestfit_avg")
-            );
+            for method in &ctx.methods {
+                let d = data.join("rigged").join(dir);
+                let dae = ctx.rig(
+                    &d.join(mesh),
+                    &format!("{dir}-skin"),
+                    method,
+                    None,
+                    Some(&d.join(gt)),
+                )?;
+                let s = ctx.score(Some(&d.join(gt)), &dae, &format!("{dir}-skin"))?;
+                let k = |m: &str| num(&s, &["skinning", m]);
+                println!(
+                    "| {dir} | {method} | {} | {} | {} | {} | {} | {} | {} |",
+                    num(&s, &["skeleton", "n_joints_gt"]),
+                    k("precision"),
+                    k("recall"),
+                    k("avg_l1"),
+                    k("retarget_avg"),
+                    k("retarget_max"),
+                    k("bestfit_avg")
+                );
+            }
         }
     }
     for (table, exact) in [("full", true), ("default", false)] {
@@ -241,28 +280,30 @@ fn tables_run(ctx: &Ctx, tables: &[&str], data: &Path) -> Result<(), String> {
     }
     if tables.contains(&"nogt") {
         println!("\n### whole pipeline, no ground truth\n");
-        println!("| mesh | joints | outside | centredness | far_weight_mass | dominant far | islands | max infl | weight sum err | single tree |");
-        println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+        println!("| mesh | method | joints | outside | centredness | far_weight_mass | dominant far | islands | max infl | weight sum err | single tree |");
+        println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
         for m in test_data::dev_meshes() {
-            let name = m.file_name().unwrap_or_default().to_string_lossy().to_string();
-            let dae = ctx.rig(&m, &format!("{name}-nogt"), None, None)?;
-            let s = ctx.score(None, &dae, &format!("{name}-nogt"))?;
-            let g = |k: &str| {
-                let v = s.get("nogt").unwrap_or(&s);
-                num(v, &[k])
-            };
-            println!(
-                "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                num(&s, &["n_joints"]),
-                g("frac_joints_outside_mesh"),
-                g("centredness_asymmetry"),
-                g("far_weight_mass"),
-                g("frac_dominant_geodesically_far"),
-                g("joints_with_weight_islands"),
-                g("max_influences"),
-                g("weight_sum_err_max"),
-                g("skeleton_is_single_tree")
-            );
+            for method in &ctx.methods {
+                let name = m.file_name().unwrap_or_default().to_string_lossy().to_string();
+                let dae = ctx.rig(&m, &format!("{name}-nogt"), method, None, None)?;
+                let s = ctx.score(None, &dae, &format!("{name}-nogt"))?;
+                let g = |k: &str| {
+                    let v = s.get("nogt").unwrap_or(&s);
+                    num(v, &[k])
+                };
+                println!(
+                    "| {name} | {method} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    num(&s, &["n_joints"]),
+                    g("frac_joints_outside_mesh"),
+                    g("centredness_asymmetry"),
+                    g("far_weight_mass"),
+                    g("frac_dominant_geodesically_far"),
+                    g("joints_with_weight_islands"),
+                    g("max_influences"),
+                    g("weight_sum_err_max"),
+                    g("skeleton_is_single_tree")
+                );
+            }
         }
     }
     Ok(())

@@ -1,12 +1,15 @@
 //! Geometry kernels shared by the meshrig stages: `[f64; 3]` vector helpers, axis-aligned
-//! bounding boxes, a static 3-D kd-tree, a CSR graph with Dijkstra (nearest neighbour with a filter, radius
-//! queries). Everything is deterministic: ties are broken by point index.
+//! bounding boxes, a static 3-D kd-tree (nearest neighbour with a filter, radius queries),
+//! a CSR graph with Dijkstra, a triangle BVH for segment queries and a point-in-mesh test.
+//! Everything is deterministic: ties are broken by point index.
 
+mod bvh;
 mod graph;
 mod inside;
 mod kdtree;
 mod mat4;
 
+pub use bvh::TriangleBvh;
 pub use graph::{Graph, Heap};
 pub use inside::InsideTester;
 pub use kdtree::KdTree;
@@ -75,6 +78,47 @@ pub fn vertex_normals(v: &[Vec3], tris: &[[u32; 3]]) -> Vec<Vec3> {
         }
     }
     n
+}
+
+/// The point of segment `[a, b]` nearest to `p` (`a` when the segment has no length).
+#[inline]
+pub fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> Vec3 {
+    let d = sub(b, a);
+    let l2 = dot(d, d);
+    if !(l2 > 0.0) {
+        return a;
+    }
+    let t = (dot(sub(p, a), d) / l2).clamp(0.0, 1.0);
+    add(a, scale(d, t))
+}
+
+/// Total length of the boundary edges (edges used by exactly one triangle).
+pub fn boundary_length(positions: &[Vec3], triangles: &[[u32; 3]]) -> Real {
+    let mut edges: Vec<(u32, u32)> = triangles
+        .iter()
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    edges.sort_unstable();
+    let mut length = 0.0;
+    let mut i = 0;
+    while i < edges.len() {
+        let j = edges[i..].iter().take_while(|&&e| e == edges[i]).count();
+        if j == 1 {
+            let (a, b) = edges[i];
+            length += dist(positions[a as usize], positions[b as usize]);
+        }
+        i += j;
+    }
+    length
+}
+
+/// Whether the mesh encloses a volume, so that "inside" means something: closed, or open
+/// only at small holes — their boundary at most a tenth of the bounding-box diagonal long
+/// (a mesh missing a triangle, a mouth slit; an open wrist is far longer). A ray meets
+/// such a hole rarely, and [`InsideTester`] takes the majority of three rays.
+pub fn encloses(positions: &[Vec3], triangles: &[[u32; 3]]) -> bool {
+    boundary_length(positions, triangles) <= 0.1 * Aabb::of_points(positions).diagonal()
 }
 
 /// Area of triangle `(a, b, c)`.
@@ -162,6 +206,15 @@ mod tests {
         assert_eq!(b.dist2_to([0.5, 1.0, 1.0]), 0.0);
         assert_eq!(b.dist2_to([-1.0, 1.0, 1.0]), 1.0);
         assert!(Aabb::EMPTY.is_empty());
+    }
+
+    #[test]
+    fn closest_point_on_a_segment_is_clamped_to_its_ends() {
+        let (a, b) = ([0.0, 0.0, 0.0], [2.0, 0.0, 0.0]);
+        assert_eq!(closest_on_segment([1.0, 3.0, 0.0], a, b), [1.0, 0.0, 0.0]);
+        assert_eq!(closest_on_segment([-1.0, 1.0, 0.0], a, b), a);
+        assert_eq!(closest_on_segment([5.0, 1.0, 1.0], a, b), b);
+        assert_eq!(closest_on_segment([5.0, 1.0, 1.0], a, a), a);
     }
 
     #[test]

@@ -7,7 +7,7 @@ use crate::{Contracted, MeshGraph, Rig, Skeleton, SourceMesh, Validate, Validati
 /// First four bytes of every frame.
 pub const MAGIC: [u8; 4] = *b"MRIG";
 /// Bumped whenever a payload type changes shape.
-pub const FORMAT_VERSION: u16 = 8;
+pub const FORMAT_VERSION: u16 = 9;
 /// The decoder refuses to claim more than this many bytes, whatever sizes a file states.
 pub const MAX_FRAME_BYTES: usize = 8 << 30;
 const HEADER_LEN: usize = 7;
@@ -303,9 +303,10 @@ mod tests {
     fn future_version_and_bad_magic_and_truncation() {
         let mut bytes = encode_frame(&tetra_graph()).unwrap();
         let full = bytes.clone();
-        bytes[4] = 9;
+        bytes[4] = (FORMAT_VERSION + 1) as u8;
         let e = decode_payload::<MeshGraph>(&bytes).unwrap_err().to_string();
-        assert!(e.contains("version 9") && e.contains("newer"), "{e}");
+        let newer = format!("version {}", FORMAT_VERSION + 1);
+        assert!(e.contains(&newer) && e.contains("newer"), "{e}");
         let e = decode_payload::<MeshGraph>(b"v 0 0 0\n").unwrap_err().to_string();
         assert!(e.contains("not a meshrig frame") && e.contains("OBJ"), "{e}");
         for cut in [3, 6, 7, 20, full.len() - 1] {

@@ -319,15 +319,36 @@ impl DistanceTo {
     }
 }
 
+/// How `skinweights` computed the weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SkinMethod {
+    /// Inverse geodesic distance (Madaras eqs. 3–4).
+    Geodesic,
+    /// Bone heat (Baran & Popović 2007): steady-state heat diffusion from the bones.
+    Heat,
+}
+
+impl SkinMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            SkinMethod::Geodesic => "geodesic",
+            SkinMethod::Heat => "heat",
+        }
+    }
+}
+
 /// The skinning parameters actually used.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SkinParams {
+    pub method: SkinMethod,
     pub max_influences: u32,
     /// Weights ∝ gd^-falloff.
     pub falloff: Real,
     pub distance_to: DistanceTo,
     /// The (S+1)-th nearest joint's share was subtracted (weights reach 0 continuously).
     pub smooth_cutoff: bool,
+    /// Bone heat's `c` in `H_ii = c / d_i²` (unused by the geodesic method).
+    pub heat_strength: Real,
     /// `None`: the skeleton came from `skeletonize`; otherwise the file it was read from.
     pub skeleton_file: Option<String>,
 }
@@ -343,10 +364,32 @@ pub struct Influence {
 /// What `skinweights` measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct SkinReport {
-    /// Largest geodesic distance to a vertex's nearest joint (normalised units).
+    /// Largest geodesic distance to a vertex's nearest joint (normalised units; the
+    /// geodesic method only).
     pub max_nearest_distance: Real,
     /// Vertices whose strongest joint is each joint (`#J`).
     pub dominant_vertices: Vec<u64>,
+    /// Small separate pieces (eyes, teeth, buckles) bound rigidly to their nearest bone,
+    /// and how many welded vertices they hold.
+    pub rigid_pieces: u64,
+    pub rigid_vertices: u64,
+    /// What bone heat did, when it was the method.
+    pub heat: Option<HeatReport>,
+}
+
+/// What bone heat did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct HeatReport {
+    /// Vertices the heat equation ran on (the proxy's when `on_proxy`).
+    pub vertices: u64,
+    pub on_proxy: bool,
+    /// Vertices whose nearest bone is hidden behind the surface (no heat source there).
+    pub hidden_vertices: u64,
+    /// Mesh components from none of whose vertices a bone is visible; there the nearest
+    /// bone heats every vertex regardless of visibility.
+    pub components_without_visible_bone: u64,
+    /// Vertices the solution left without weight (bound to their nearest bone instead).
+    pub unweighted_vertices: u64,
 }
 
 /// Output of `skinweights`: the skeleton frame plus skin weights per welded vertex.

@@ -301,11 +301,9 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
 }
 
-/// Whether the mesh encloses a volume, so that "inside" means something: closed, or open
-/// only at small holes — their boundary at most a tenth of the bounding-box diagonal long
-/// (horse_v1987 after repair lacks one triangle; smplx's mouth is a slit; hand_lowres's
-/// open wrist is far longer). A ray meets such a hole rarely and the inside test takes
-/// the majority of three rays.
+/// Whether the mesh encloses a volume, so that "inside" means something
+/// ([`rig_geom::encloses`]: closed, or open only at small holes — horse_v1987 after repair
+/// lacks one triangle, smplx's mouth is a slit; hand_lowres's open wrist is far longer).
 pub fn encloses(contracted: &Contracted) -> bool {
     let g = &contracted.graph;
     if contracted.params.by_volume {
@@ -314,27 +312,7 @@ pub fn encloses(contracted: &Contracted) -> bool {
     if g.report.repaired.boundary_edges == 0 {
         return false;
     }
-    let p = &g.welded.positions;
-    let mut edges: Vec<(u32, u32)> = g
-        .welded
-        .triangles
-        .iter()
-        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
-        .map(|(a, b)| (a.min(b), a.max(b)))
-        .collect();
-    edges.sort_unstable();
-    let mut boundary = 0.0;
-    let mut i = 0;
-    while i < edges.len() {
-        let j = edges[i..].iter().take_while(|&&e| e == edges[i]).count();
-        if j == 1 {
-            let (a, b) = edges[i];
-            boundary += dist(p[a as usize], p[b as usize]);
-        }
-        i += j;
-    }
-    let diagonal = rig_geom::Aabb::of_points(p).diagonal();
-    boundary <= 0.1 * diagonal
+    rig_geom::encloses(&g.welded.positions, &g.welded.triangles)
 }
 
 /// The surface a skeleton is embedded in (normalised positions).

@@ -1,6 +1,12 @@
-//! Stage 4 of meshrig: skin weights inversely proportional to geodesic distance.
+//! Stage 4 of meshrig: skin weights, by bone heat or by inverse geodesic distance.
 //!
-//! Madaras eq. (3): the geodesic distance from welded vertex `i` to control point `C_k` is
+//! [`SkinMethod::Heat`] (the [`heat`] module) is Baran & Popović's bone heat: each joint's
+//! weights are the equilibrium of heat diffusing over the surface from the bones it
+//! drives, with one sparse factorisation for all joints. When `contract` ran on a proxy,
+//! heat runs on that proxy and every welded vertex takes the weights of its four nearest
+//! proxy vertices, by inverse distance.
+//!
+//! [`SkinMethod::Geodesic`] is the paper's method. Madaras eq. (3): the geodesic distance from welded vertex `i` to control point `C_k` is
 //! `gd(i, k) = D[i, j] + |C_k − v_j|`, with `v_j` the vertex nearest to `C_k` among the
 //! vertices `C_k` represents and `D` the shortest-path distance on the mesh graph E
 //! (joining edges included, so separate parts get weights too). `D[·, j]` is one Dijkstra
@@ -21,28 +27,41 @@
 //! A skeleton from a file ([`with_skeleton_file`]) has no vertex regions; there the
 //! nearest vertex is the nearest one whose normal faces away from the point (the point is
 //! behind the surface there), and each joint's region becomes the vertices it dominates.
+//!
+//! With either method, small separate pieces of the mesh (eyes, teeth, buckles; see
+//! [`pieces`]) are bound rigidly to the bone nearest to them, one influence each.
 
+pub mod heat;
+pub mod pieces;
 pub mod skeleton_file;
 
 use rig_geom::{add, dist2, dot, scale, sub, Aabb, Graph, Heap, KdTree, Real, Vec3};
 use rig_ir::{
-    Contracted, DistanceTo, Influence, Joint, Rig, Skeleton, SkeletonReport, SkinParams,
-    SkinReport, StopReason,
+    Contracted, ContractionProxy, DistanceTo, EdgeKind, HeatReport, Influence, Joint, Rig,
+    Skeleton, SkeletonReport, SkinMethod, SkinParams, SkinReport, StopReason,
 };
 
+pub use heat::HeatError;
 pub use skeleton_file::{FileJoint, SkeletonFileError};
 
 /// Options of the `skinweights` stage; see `skinweights --help`.
 #[derive(Debug, Clone)]
 pub struct Options {
+    pub method: SkinMethod,
     /// At most this many joints per vertex (the `S` of eq. 4).
     pub max_influences: u32,
     /// Weights ∝ distance^-falloff.
     pub falloff: Real,
     pub distance_to: DistanceTo,
-    /// Subtract the (S+1)-th nearest joint's inverse distance, so weights fall to zero
+    /// Subtract the (S+1)-th strongest joint's share, so weights fall to zero
     /// continuously at the edge of a joint's influence (eq. 4 jumps there).
     pub smooth_cutoff: bool,
+    /// Bone heat's `c` in `H_ii = c / d_i²`: larger keeps weights closer to the nearest
+    /// bone, smaller blends them further (Baran & Popović use 1; 4 scored best against
+    /// the dev rigs' ground truth).
+    pub heat_strength: Real,
+    /// Bind small separate pieces rigidly to their nearest bone.
+    pub rigid_pieces: bool,
     /// Worker threads; 0 = all cores.
     pub threads: usize,
 }
@@ -50,10 +69,13 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Options {
         Options {
+            method: SkinMethod::Heat,
             max_influences: 4,
             falloff: 1.0,
             distance_to: DistanceTo::Bones,
             smooth_cutoff: true,
+            heat_strength: 4.0,
+            rigid_pieces: true,
             threads: 0,
         }
     }
@@ -85,8 +107,29 @@ pub enum Error {
         position[0], position[1], position[2]
     )]
     JointOutside { name: String, position: Vec3 },
+    #[error("--heat-strength {0}: must be a positive number")]
+    HeatStrength(Real),
     #[error("vertex {0} cannot reach any weighted joint on the mesh graph")]
     Unreachable(usize),
+    #[error("bone heat: {0}")]
+    Heat(#[from] HeatError),
+    #[error(
+        "no bone of the skeleton lies inside the mesh; is the skeleton in the mesh's coordinates?"
+    )]
+    BonesOutside,
+    #[error("the mesh has {0} triangles; skinning needs at least 4")]
+    TooFewTriangles(usize),
+}
+
+impl Error {
+    /// Whether the error is about the skeleton (so a skeleton file is to blame) rather than
+    /// about the mesh or the options.
+    pub fn is_about_skeleton(&self) -> bool {
+        matches!(
+            self,
+            Error::JointOutside { .. } | Error::BonesOutside | Error::Heat(HeatError::NoSource)
+        )
+    }
 }
 
 fn check(options: &Options) -> Result<(), Error> {
@@ -95,6 +138,9 @@ fn check(options: &Options) -> Result<(), Error> {
     }
     if !(options.falloff.is_finite() && options.falloff > 0.0) {
         return Err(Error::Falloff(options.falloff));
+    }
+    if !(options.heat_strength.is_finite() && options.heat_strength > 0.0) {
+        return Err(Error::HeatStrength(options.heat_strength));
     }
     Ok(())
 }
@@ -182,10 +228,12 @@ pub fn uncontracted(graph: rig_ir::MeshGraph) -> Contracted {
 
 fn params(options: &Options, skeleton_file: Option<String>) -> SkinParams {
     SkinParams {
+        method: options.method,
         max_influences: options.max_influences,
         falloff: options.falloff,
         distance_to: options.distance_to,
         smooth_cutoff: options.smooth_cutoff,
+        heat_strength: options.heat_strength,
         skeleton_file,
     }
 }
@@ -303,19 +351,20 @@ fn seeds_of(
     seeds
 }
 
-/// The per-vertex `S` nearest joints, sorted by (distance, joint).
-struct Nearest {
+/// The per-vertex `S` nearest joints, sorted by (distance, joint). Bone heat keeps the
+/// strongest joints in it with negated weights as distances.
+pub(crate) struct Nearest {
     s: usize,
     d: Vec<Real>,
     j: Vec<u32>,
 }
 
 impl Nearest {
-    fn new(n: usize, s: usize) -> Nearest {
+    pub(crate) fn new(n: usize, s: usize) -> Nearest {
         Nearest { s, d: vec![Real::INFINITY; n * s], j: vec![u32::MAX; n * s] }
     }
 
-    fn insert(&mut self, i: usize, dd: Real, k: u32) {
+    pub(crate) fn insert(&mut self, i: usize, dd: Real, k: u32) {
         let (d, j) =
             (&mut self.d[i * self.s..(i + 1) * self.s], &mut self.j[i * self.s..(i + 1) * self.s]);
         let less = |a: (Real, u32), b: (Real, u32)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);
@@ -333,7 +382,7 @@ impl Nearest {
         j[p] = k;
     }
 
-    fn merge(&mut self, other: &Nearest) {
+    pub(crate) fn merge(&mut self, other: &Nearest) {
         for i in 0..self.d.len() / self.s {
             for q in 0..self.s {
                 let (dd, k) = (other.d[i * self.s + q], other.j[i * self.s + q]);
@@ -347,11 +396,144 @@ impl Nearest {
 
 type Weights = (Vec<u32>, Vec<Influence>, SkinReport);
 
+fn threads_for(options: &Options) -> usize {
+    match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |t| t.get()),
+        t => t,
+    }
+}
+
 fn compute(
     skeleton: &Skeleton,
     regions: Option<&[&[u32]]>,
     options: &Options,
 ) -> Result<Weights, Error> {
+    let graph_frame = &skeleton.contracted.graph;
+    let positions = &graph_frame.welded.positions;
+    let n = positions.len();
+    let triangles = graph_frame.welded.triangles.len();
+    if triangles < 4 {
+        return Err(Error::TooFewTriangles(triangles));
+    }
+    let (centre, children) = joint_points(skeleton);
+    let bones = pieces::Bones::new(&centre, &children, positions);
+    let s = options.max_influences as usize;
+    // With a smooth cutoff the (S+1)-th strongest joint is needed too.
+    let kept = s + usize::from(options.smooth_cutoff);
+    let (near, mut heat_report) = match options.method {
+        SkinMethod::Geodesic => (geodesic(skeleton, regions, options, kept)?, None),
+        SkinMethod::Heat => {
+            let (near, report) = heat_weights(skeleton, &bones, options, kept)?;
+            (near, Some(report))
+        }
+    };
+
+    let mut report = SkinReport {
+        max_nearest_distance: 0.0,
+        dominant_vertices: vec![0; centre.len()],
+        ..Default::default()
+    };
+    // Small separate pieces: one influence, the bone nearest to the piece.
+    let mut rigid: Vec<u32> = vec![u32::MAX; n];
+    if options.rigid_pieces {
+        for piece in pieces::small_pieces(positions, &graph_frame.welded.triangles) {
+            if let Some(owner) = pieces::owner_of(&piece, positions, &bones) {
+                report.rigid_pieces += 1;
+                report.rigid_vertices += piece.len() as u64;
+                for v in piece {
+                    rigid[v as usize] = owner;
+                }
+            }
+        }
+    }
+
+    let mut offsets = Vec::with_capacity(n + 1);
+    let mut influences = Vec::with_capacity(n * s);
+    offsets.push(0u32);
+    let mut w: Vec<(u32, Real)> = Vec::with_capacity(s);
+    for i in 0..n {
+        let (d, j) = (&near.d[i * kept..(i + 1) * kept], &near.j[i * kept..(i + 1) * kept]);
+        w.clear();
+        if rigid[i] != u32::MAX {
+            w.push((rigid[i], 1.0));
+        } else {
+            match options.method {
+                SkinMethod::Geodesic => {
+                    if !d[0].is_finite() {
+                        return Err(Error::Unreachable(i));
+                    }
+                    report.max_nearest_distance = report.max_nearest_distance.max(d[0]);
+                    inverse_distance(d, j, s, options, &mut w);
+                }
+                SkinMethod::Heat => heat_shares(d, j, s, options.smooth_cutoff, &mut w),
+            }
+            if w.is_empty() {
+                // Heat left this vertex cold (a far, hidden corner): its nearest bone.
+                let b = bones.nearest(positions[i]).unwrap_or(0);
+                w.push((bones.owner.get(b).copied().unwrap_or(0), 1.0));
+                if let Some(r) = heat_report.as_mut() {
+                    r.unweighted_vertices += 1;
+                }
+            }
+        }
+        let total: Real = w.iter().map(|x| x.1).sum();
+        for &(joint, x) in &w {
+            influences.push(Influence { joint, weight: x / total });
+        }
+        report.dominant_vertices[w[0].0 as usize] += 1;
+        offsets.push(influences.len() as u32);
+    }
+    report.heat = heat_report;
+    Ok((offsets, influences, report))
+}
+
+/// Eq. (4) over the `s` nearest of a vertex's `(d, j)`, into `w` (strongest first).
+fn inverse_distance(d: &[Real], j: &[u32], s: usize, options: &Options, w: &mut Vec<(u32, Real)>) {
+    let d0 = d[0].max(MIN_DISTANCE);
+    // (d0 / d)^p ≤ 1: no overflow when d0 → 0.
+    let inv = |dq: Real| (d0 / dq.max(MIN_DISTANCE)).powf(options.falloff);
+    // Smooth cutoff: subtract the first left-out joint's share, so a joint's weight
+    // falls to 0 exactly where it leaves the S nearest (no seam in the skin).
+    let floor = if options.smooth_cutoff && d[s].is_finite() { inv(d[s]) } else { 0.0 };
+    for q in 0..s {
+        if d[q].is_finite() {
+            let x = inv(d[q]) - floor;
+            if x > 1e-12 {
+                w.push((j[q], x));
+            }
+        }
+    }
+    if w.is_empty() {
+        // S + 1 joints at the same distance: the plain formula.
+        w.extend((0..s).filter(|&q| d[q].is_finite()).map(|q| (j[q], inv(d[q]))));
+    }
+}
+
+/// The `s` strongest heat weights of a vertex (stored negated in `d`), into `w`; with a
+/// smooth cutoff the first left-out joint's weight is subtracted.
+fn heat_shares(d: &[Real], j: &[u32], s: usize, smooth: bool, w: &mut Vec<(u32, Real)>) {
+    let floor = if smooth && d[s].is_finite() { -d[s] } else { 0.0 };
+    for q in 0..s {
+        if d[q].is_finite() {
+            let x = -d[q] - floor;
+            if x > 1e-12 {
+                w.push((j[q], x));
+            }
+        }
+    }
+    if w.is_empty() {
+        // Ties at the cutoff: the plain weights.
+        w.extend((0..s).filter(|&q| d[q].is_finite() && -d[q] > 0.0).map(|q| (j[q], -d[q])));
+    }
+}
+
+/// The `kept` nearest joints of every vertex by geodesic distance (eq. 3).
+fn geodesic(
+    skeleton: &Skeleton,
+    regions: Option<&[&[u32]]>,
+    options: &Options,
+    kept: usize,
+) -> Result<Nearest, Error> {
     let graph_frame = &skeleton.contracted.graph;
     let positions = &graph_frame.welded.positions;
     let n = positions.len();
@@ -362,15 +544,7 @@ fn compute(
         .map(|k| seeds_of(k, &centre, &children, positions, regions, &facing, options.distance_to))
         .collect();
     let work: Vec<usize> = (0..centre.len()).filter(|&k| !seeds[k].is_empty()).collect();
-    let s = options.max_influences as usize;
-    // With a smooth cutoff the (S+1)-th nearest joint is needed too.
-    let kept = s + usize::from(options.smooth_cutoff);
-
-    let threads = match options.threads {
-        0 => std::thread::available_parallelism().map_or(1, |t| t.get()),
-        t => t,
-    }
-    .clamp(1, work.len().max(1));
+    let threads = threads_for(options).clamp(1, work.len().max(1));
     let mut parts: Vec<Nearest> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
@@ -397,47 +571,126 @@ fn compute(
     for p in &parts {
         near.merge(p);
     }
-    drop(parts);
+    Ok(near)
+}
 
-    let mut offsets = Vec::with_capacity(n + 1);
-    let mut influences = Vec::with_capacity(n * s);
-    let mut report =
-        SkinReport { max_nearest_distance: 0.0, dominant_vertices: vec![0; centre.len()] };
-    offsets.push(0u32);
-    let mut w = Vec::with_capacity(s);
-    for i in 0..n {
-        let (d, j) = (&near.d[i * kept..(i + 1) * kept], &near.j[i * kept..(i + 1) * kept]);
-        if !d[0].is_finite() {
-            return Err(Error::Unreachable(i));
+/// Bone heat on the welded mesh, or on the contraction proxy when there is one.
+fn heat_weights(
+    skeleton: &Skeleton,
+    bones: &pieces::Bones,
+    options: &Options,
+    kept: usize,
+) -> Result<(Nearest, HeatReport), Error> {
+    let g = &skeleton.contracted.graph;
+    let joints = skeleton.joints.len();
+    let threads = threads_for(options);
+    if !any_bone_inside(&g.welded.positions, &g.welded.triangles, bones) {
+        return Err(Error::BonesOutside);
+    }
+    if let Some(proxy) = &skeleton.contracted.proxy {
+        let rest = proxy_rest(&g.welded.positions, proxy);
+        let surface = heat::Surface {
+            positions: &rest,
+            triangles: &proxy.triangles,
+            edges: proxy.edges.clone(),
+            joining: non_face_edges(&proxy.edges, &proxy.triangles),
+        };
+        let (top, mut report) =
+            heat::solve(&surface, bones, joints, options.heat_strength, kept, threads)?;
+        report.on_proxy = true;
+        return Ok((interpolate(&g.welded.positions, &rest, &top, kept), report));
+    }
+    let surface = heat::Surface {
+        positions: &g.welded.positions,
+        triangles: &g.welded.triangles,
+        edges: g.edges.iter().map(|e| [e.a, e.b]).collect(),
+        joining: g.edges.iter().map(|e| e.kind == EdgeKind::Joining).collect(),
+    };
+    Ok(heat::solve(&surface, bones, joints, options.heat_strength, kept, threads)?)
+}
+
+/// Whether some point of some bone is inside the mesh; always true when the mesh does not
+/// enclose a volume (then "inside" cannot be told).
+fn any_bone_inside(positions: &[Vec3], triangles: &[[u32; 3]], bones: &pieces::Bones) -> bool {
+    if !rig_geom::encloses(positions, triangles) {
+        return true;
+    }
+    let inside = rig_geom::InsideTester::new(positions, triangles);
+    (0..bones.len()).any(|k| {
+        (0..=8).any(|s| {
+            let p = add(bones.a[k], scale(sub(bones.b[k], bones.a[k]), s as Real / 8.0));
+            inside.contains(p)
+        })
+    })
+}
+
+/// The proxy's uncontracted positions: the mean of the welded vertices clustered into
+/// each proxy vertex (how `contract` built it).
+fn proxy_rest(welded: &[Vec3], proxy: &ContractionProxy) -> Vec<Vec3> {
+    let mut sum = vec![[0.0; 4]; proxy.contracted.len()];
+    for (v, &p) in welded.iter().zip(&proxy.vertex_of) {
+        let s = &mut sum[p as usize];
+        for k in 0..3 {
+            s[k] += v[k];
         }
-        report.max_nearest_distance = report.max_nearest_distance.max(d[0]);
-        let d0 = d[0].max(MIN_DISTANCE);
-        // (d0 / d)^p ≤ 1: no overflow when d0 → 0.
-        let inv = |dq: Real| (d0 / dq.max(MIN_DISTANCE)).powf(options.falloff);
-        // Smooth cutoff: subtract the first left-out joint's share, so a joint's weight
-        // falls to 0 exactly where it leaves the S nearest (no seam in the skin).
-        let floor = if options.smooth_cutoff && d[s].is_finite() { inv(d[s]) } else { 0.0 };
-        w.clear();
-        for q in 0..s {
-            if d[q].is_finite() {
-                let x = inv(d[q]) - floor;
-                if x > 1e-12 {
-                    w.push((j[q], x));
+        s[3] += 1.0;
+    }
+    sum.iter()
+        .zip(&proxy.contracted)
+        .map(|(s, c)| if s[3] > 0.0 { [s[0] / s[3], s[1] / s[3], s[2] / s[3]] } else { *c })
+        .collect()
+}
+
+/// Edges of `edges` that belong to no triangle (links between separate parts).
+fn non_face_edges(edges: &[[u32; 2]], triangles: &[[u32; 3]]) -> Vec<bool> {
+    let mut on_face = vec![false; edges.len()];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let key = if a < b { [a, b] } else { [b, a] };
+            if let Ok(e) = edges.binary_search(&key) {
+                on_face[e] = true;
+            }
+        }
+    }
+    on_face.into_iter().map(|f| !f).collect()
+}
+
+/// Every welded vertex takes the inverse-distance blend of the weight lists of its four
+/// nearest proxy vertices (`top` over `rest`), cut to the `kept` strongest.
+fn interpolate(welded: &[Vec3], rest: &[Vec3], top: &Nearest, kept: usize) -> Nearest {
+    let tree = KdTree::new(rest);
+    let mut out = Nearest::new(welded.len(), kept);
+    let mut near: Vec<(u32, Real)> = Vec::with_capacity(4);
+    let mut acc: Vec<(u32, Real)> = Vec::with_capacity(4 * kept);
+    for (i, &p) in welded.iter().enumerate() {
+        near.clear();
+        for _ in 0..4.min(rest.len()) {
+            if let Some(hit) = tree.nearest_filtered(p, |j| near.iter().all(|&(k, _)| k != j)) {
+                near.push(hit);
+            }
+        }
+        acc.clear();
+        let mut w_sum = 0.0;
+        for &(q, d2) in &near {
+            let w = 1.0 / (d2.sqrt() + 1e-9);
+            w_sum += w;
+            let q = q as usize;
+            for r in 0..kept {
+                let (d, j) = (top.d[q * kept + r], top.j[q * kept + r]);
+                if d.is_finite() {
+                    match acc.iter_mut().find(|x| x.0 == j) {
+                        Some(x) => x.1 += w * -d,
+                        None => acc.push((j, w * -d)),
+                    }
                 }
             }
         }
-        if w.is_empty() {
-            // S + 1 joints at the same distance: the plain formula.
-            w.extend((0..s).filter(|&q| d[q].is_finite()).map(|q| (j[q], inv(d[q]))));
+        for &(j, x) in &acc {
+            out.insert(i, -x / w_sum, j);
         }
-        let total: Real = w.iter().map(|x| x.1).sum();
-        for &(joint, x) in &w {
-            influences.push(Influence { joint, weight: x / total });
-        }
-        report.dominant_vertices[w[0].0 as usize] += 1;
-        offsets.push(influences.len() as u32);
     }
-    Ok((offsets, influences, report))
+    out
 }
 
 /// Geodesic distance from every welded vertex to joint `k` as `skinweights` measures it

@@ -53,6 +53,8 @@ fn wrong_kind_and_bad_options_are_refused_without_output() {
         (&["--max-influences", "17"][..], "--max-influences 17: must be 1 to 16"),
         (&["--falloff", "0"][..], "--falloff 0: must be a positive number"),
         (&["--falloff", "nan"][..], "--falloff NaN: must be a positive number"),
+        (&["--heat-strength", "0"][..], "--heat-strength 0: must be a positive number"),
+        (&["--heat-strength", "inf"][..], "--heat-strength inf: must be a positive number"),
     ] {
         let (code, err, exists) = run(&d, &skel, args);
         assert_eq!(code, Some(1), "{args:?}: {err}");
@@ -152,5 +154,55 @@ fn a_flat_glb_skin_is_refused_with_its_roots_named() {
     let (code, err, exists) = run(&d, &frame, &["-q", "--skeleton", json.to_str().unwrap()]);
     assert_eq!(code, Some(0), "{err}");
     assert!(exists);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Bone heat needs a bone inside the body: a skeleton wholly outside a closed mesh (but
+/// within the bounding-box margin) is refused, naming the file; so is a mesh-graph frame
+/// of fewer than four triangles (mesh-graph itself refuses such meshes).
+#[test]
+fn a_skeleton_outside_the_mesh_and_a_one_triangle_mesh_are_refused() {
+    let d = tmp("outside");
+    let g = graph_of("cat_lowres.obj");
+    let b = rig_geom::Aabb::of_points(&g.source.positions);
+    // Two joints just above the cat's back, corner of the box: outside the body.
+    let (lo, hi) = (b.min, b.max);
+    let at = |t: f64| [hi[0] - t * (hi[0] - lo[0]), hi[1], hi[2]];
+    let json = format!(
+        r#"{{"joints": [{{"name": "a", "position": {:?}}}, {{"name": "b", "parent": 0, "position": {:?}}}]}}"#,
+        at(0.05),
+        at(0.1)
+    );
+    let p = d.join("outside.json");
+    std::fs::write(&p, json).unwrap();
+    let frame = rig_ir::encode_frame(&g).unwrap();
+    let (code, err, exists) = run(&d, &frame, &["-q", "--skeleton", p.to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{err}");
+    assert_eq!(
+        err.trim(),
+        format!(
+            "skinweights: error: {}: no bone of the skeleton lies inside the mesh; is the skeleton in the mesh's coordinates?",
+            p.display()
+        )
+    );
+    assert!(!exists);
+    // The paper's method does not need the bones inside.
+    let (code, err, _) =
+        run(&d, &frame, &["-q", "--method", "geodesic", "--skeleton", p.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
+    std::fs::remove_file(d.join("out.rig")).unwrap();
+
+    let mut tiny = graph_of("bob_small.ply");
+    tiny.welded.triangles.truncate(1);
+    let frame = rig_ir::encode_frame(&tiny).unwrap();
+    let inside = d.join("inside.json");
+    std::fs::write(&inside, r#"{"joints": [{"name": "a", "position": [0, 0, 0]}]}"#).unwrap();
+    let (code, err, exists) = run(&d, &frame, &["-q", "--skeleton", inside.to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{err}");
+    assert_eq!(
+        err.trim(),
+        "skinweights: error: <stdin>: the mesh has 1 triangles; skinning needs at least 4"
+    );
+    assert!(err.lines().count() == 1 && !exists, "{err}");
     std::fs::remove_dir_all(&d).unwrap();
 }

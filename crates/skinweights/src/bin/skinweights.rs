@@ -4,8 +4,16 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
-use rig_ir::{DistanceTo, Frame};
+use rig_ir::{DistanceTo, Frame, SkinMethod};
 use stage_cli::{input_name, CliError, IoArgs, Log};
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Method {
+    /// Inverse geodesic distance on the mesh graph (Madaras eqs. 3–4).
+    Geodesic,
+    /// Bone heat (Baran & Popović 2007; Blender's automatic weights).
+    Heat,
+}
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum Mode {
@@ -15,9 +23,13 @@ enum Mode {
     Bones,
 }
 
-/// Stage 4 of meshrig: skin weights inversely proportional to the geodesic distance on
-/// the mesh graph (Madaras eqs. 3–4), up to --max-influences joints per vertex, summing
-/// to 1. Reads a skeleton frame (from `skeletonize`), writes a rig frame.
+/// Stage 4 of meshrig: skin weights, up to --max-influences joints per vertex, summing to
+/// 1. Reads a skeleton frame (from `skeletonize`), writes a rig frame.
+///
+/// --method geodesic: inversely proportional to the geodesic distance on the mesh graph
+/// (Madaras eqs. 3–4). --method heat: bone heat, the equilibrium of heat diffusing over the
+/// surface from the bones visible from each vertex (Baran & Popović 2007). Small separate
+/// pieces (eyes, teeth, buckles) are bound rigidly to their nearest bone.
 ///
 /// With --skeleton FILE the joints come from a file instead (JSON with a "joints" list of
 /// {name, parent, position}, COLLADA JOINT nodes, or a glTF skin), in the mesh's own
@@ -29,15 +41,26 @@ enum Mode {
 struct Cli {
     #[command(flatten)]
     io: IoArgs,
+    /// How weights are computed.
+    #[arg(long, value_enum, default_value_t = Method::Heat)]
+    method: Method,
     /// At most N joints influence a vertex (1 to 16; engines expect 4).
     #[arg(long, value_name = "N", default_value_t = skinweights::Options::default().max_influences)]
     max_influences: u32,
     /// Weights fall off as distance^-P (1 = the paper; larger is more local).
     #[arg(long, value_name = "P", default_value_t = skinweights::Options::default().falloff)]
     falloff: f64,
-    /// What the geodesic distance is measured to.
+    /// What the geodesic distance is measured to (--method geodesic).
     #[arg(long, value_enum, default_value_t = Mode::Bones)]
     distance_to: Mode,
+    /// Bone heat's c in H = c / d² (--method heat): larger keeps weights nearer their
+    /// bone, smaller blends them over a longer stretch.
+    #[arg(long, value_name = "C", default_value_t = skinweights::Options::default().heat_strength)]
+    heat_strength: f64,
+    /// Weight small separate pieces like the rest of the mesh instead of binding each
+    /// rigidly to its nearest bone.
+    #[arg(long)]
+    no_rigid_pieces: bool,
     /// Take the joints from this skeleton file (.json, .dae, .gltf, .glb).
     #[arg(long, value_name = "FILE")]
     skeleton: Option<PathBuf>,
@@ -60,6 +83,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
     let options = skinweights::Options {
+        method: match cli.method {
+            Method::Geodesic => SkinMethod::Geodesic,
+            Method::Heat => SkinMethod::Heat,
+        },
+        heat_strength: cli.heat_strength,
+        rigid_pieces: !cli.no_rigid_pieces,
         max_influences: cli.max_influences,
         falloff: cli.falloff,
         distance_to: match cli.distance_to {
@@ -92,10 +121,27 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 }
             };
             log.info(format_args!("{} joints from {file_shown}", joints.len()));
-            skinweights::with_skeleton_file(contracted, &joints, &file_shown, &options)
-                .map_err(|e| CliError::about(&file_shown, &e))?
+            skinweights::with_skeleton_file(contracted, &joints, &file_shown, &options).map_err(
+                |e| CliError::about(if e.is_about_skeleton() { &file_shown } else { &shown }, &e),
+            )?
         }
     };
+    if let Some(h) = &rig.report.heat {
+        log.info(format_args!(
+            "bone heat on {} vertices{}: {} hidden from their nearest bone, {} components saw no bone, {} left cold",
+            h.vertices,
+            if h.on_proxy { " (the contraction proxy)" } else { "" },
+            h.hidden_vertices,
+            h.components_without_visible_bone,
+            h.unweighted_vertices
+        ));
+    }
+    if rig.report.rigid_pieces > 0 {
+        log.info(format_args!(
+            "{} small separate pieces ({} vertices) bound rigidly to their nearest bone",
+            rig.report.rigid_pieces, rig.report.rigid_vertices
+        ));
+    }
     let unweighted = rig.report.dominant_vertices.iter().filter(|&&c| c == 0).count();
     log.info(format_args!(
         "{} vertices, {} influences ({:.2} per vertex), {} of {} joints dominate no vertex",

@@ -13,7 +13,7 @@
 //! precomputed scatter map from each row's pairs `(j, k)` into the lower triangle of `A`.
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use rig_geom::{dot, norm, sub, Real, Vec3};
+use rig_geom::{norm, sub, Real, Vec3};
 use rig_ir::{EdgeKind, MeshGraph};
 
 /// Cosines are clamped to this magnitude (|cot| ≤ 22.3).
@@ -168,12 +168,7 @@ impl System {
                 continue;
             }
             for k in 0..3 {
-                let (e1, e2) = (sub(p[(k + 1) % 3], p[k]), sub(p[(k + 2) % 3], p[k]));
-                let c = (dot(e1, e2) / (norm(e1) * norm(e2))).clamp(-COS_CLAMP, COS_CLAMP);
-                let cot = (c / (1.0 - c * c).sqrt()).max(0.0);
-                if !cot.is_finite() {
-                    continue;
-                }
+                let cot = rig_geom::corner_cotangent(p, k, COS_CLAMP);
                 for e in [fe[2 * k], fe[2 * k + 1]] {
                     if e != u32::MAX {
                         self.w[e as usize] += cot;
@@ -312,7 +307,7 @@ mod tests {
     fn cot_at(a: Vec3, b: Vec3, c: Vec3) -> Real {
         // cot of the angle at a, straight from the definition: cos / sin.
         let (u, v) = (sub(b, a), sub(c, a));
-        dot(u, v) / norm(rig_geom::cross(u, v))
+        rig_geom::dot(u, v) / norm(rig_geom::cross(u, v))
     }
 
     #[test]

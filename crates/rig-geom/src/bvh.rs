@@ -74,14 +74,7 @@ impl<'a> TriangleBvh<'a> {
         if end - start <= LEAF {
             return None;
         }
-        let ext = sub(cbox.max, cbox.min);
-        let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
-            0
-        } else if ext[1] >= ext[2] {
-            1
-        } else {
-            2
-        };
+        let axis = cbox.widest_axis();
         let mid = (start + end) / 2;
         self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
             let (pa, pb) = (centroids[a as usize][axis], centroids[b as usize][axis]);
@@ -185,16 +178,7 @@ fn segment_triangle(a: Vec3, d: Vec3, p: Vec3, q: Vec3, r: Vec3) -> Option<Real>
 mod tests {
     use super::*;
 
-    /// A unit cube's twelve triangles.
-    fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p: Vec<Vec3> = (0..8)
-            .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
-            .collect();
-        let quads =
-            [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        (p, t)
-    }
+    use crate::unit_cube as cube;
 
     #[test]
     fn segments_inside_do_not_hit_and_crossing_ones_do() {

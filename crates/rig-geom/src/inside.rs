@@ -151,15 +151,7 @@ impl AxisGrid {
 mod tests {
     use super::*;
 
-    fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p: Vec<Vec3> = (0..8)
-            .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
-            .collect();
-        let quads =
-            [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        (p, t)
-    }
+    use crate::unit_cube as cube;
 
     #[test]
     fn cube_inside_and_outside() {

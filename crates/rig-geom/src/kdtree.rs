@@ -59,14 +59,7 @@ impl<'a> KdTree<'a> {
         if end - start <= LEAF {
             return;
         }
-        let ext = [bbox.max[0] - bbox.min[0], bbox.max[1] - bbox.min[1], bbox.max[2] - bbox.min[2]];
-        let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
-            0
-        } else if ext[1] >= ext[2] {
-            1
-        } else {
-            2
-        };
+        let axis = bbox.widest_axis();
         let mid = (start + end) / 2;
         self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
             let (pa, pb) = (pts[a as usize][axis], pts[b as usize][axis]);

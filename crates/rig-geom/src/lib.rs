@@ -121,6 +121,17 @@ pub fn encloses(positions: &[Vec3], triangles: &[[u32; 3]]) -> bool {
     boundary_length(positions, triangles) <= 0.1 * Aabb::of_points(positions).diagonal()
 }
 
+/// The cotangent of triangle `p`'s angle at corner `k`, its cosine clamped to
+/// ±`cos_clamp` (< 1) and the result to ≥ 0: the robust cotangent-Laplacian weight. A
+/// corner with a zero-length edge has no angle and gives 0.
+#[inline]
+pub fn corner_cotangent(p: [Vec3; 3], k: usize, cos_clamp: Real) -> Real {
+    let (e1, e2) = (sub(p[(k + 1) % 3], p[k]), sub(p[(k + 2) % 3], p[k]));
+    let c = (dot(e1, e2) / (norm(e1) * norm(e2))).clamp(-cos_clamp, cos_clamp);
+    // NaN (no angle) becomes 0 here: `max` ignores it.
+    (c / (1.0 - c * c).sqrt()).max(0.0)
+}
+
 /// Area of triangle `(a, b, c)`.
 #[inline]
 pub fn triangle_area(a: Vec3, b: Vec3, c: Vec3) -> Real {
@@ -174,6 +185,18 @@ impl Aabb {
         scale(add(self.min, self.max), 0.5)
     }
 
+    /// The axis along which the box is longest (the lowest of equals).
+    pub fn widest_axis(&self) -> usize {
+        let e = sub(self.max, self.min);
+        if e[0] >= e[1] && e[0] >= e[2] {
+            0
+        } else if e[1] >= e[2] {
+            1
+        } else {
+            2
+        }
+    }
+
     pub fn diagonal(&self) -> Real {
         if self.is_empty() {
             0.0
@@ -194,9 +217,35 @@ impl Aabb {
     }
 }
 
+/// A unit cube's twelve triangles, outward facing (for tests).
+#[cfg(test)]
+pub(crate) fn unit_cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let p: Vec<Vec3> =
+        (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]).collect();
+    let quads =
+        [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    (p, t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cotangents_of_a_right_isosceles_triangle() {
+        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        assert!(corner_cotangent(p, 0, 0.999).abs() < 1e-12);
+        assert!((corner_cotangent(p, 1, 0.999) - 1.0).abs() < 1e-12);
+        // An obtuse corner and a corner with a zero-length edge give 0; a needle corner
+        // is capped by the cosine clamp.
+        let obtuse = [[0.0, 0.0, 0.0], [1.0, 0.1, 0.0], [-1.0, 0.1, 0.0]];
+        assert_eq!(corner_cotangent(obtuse, 0, 0.999), 0.0);
+        assert_eq!(corner_cotangent([[0.0; 3], [0.0; 3], [1.0, 0.0, 0.0]], 0, 0.999), 0.0);
+        let needle = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1e-9, 0.0]];
+        let cap = 0.999 / (1.0 - 0.999f64 * 0.999).sqrt();
+        assert!((corner_cotangent(needle, 0, 0.999) - cap).abs() < 1e-9);
+    }
 
     #[test]
     fn aabb_of_points_and_diagonal() {

@@ -29,7 +29,7 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Side};
-use rig_geom::{dot, norm, sub, Real, TriangleBvh, Vec3};
+use rig_geom::{norm, Real, TriangleBvh, Vec3};
 use rig_ir::HeatReport;
 
 use crate::pieces::{components, Bones};
@@ -325,12 +325,7 @@ fn assemble(surface: &Surface<'_>, mh: &[Real]) -> SparseColMat<usize, Real> {
             continue;
         }
         for k in 0..3 {
-            let (e1, e2) = (sub(p[(k + 1) % 3], p[k]), sub(p[(k + 2) % 3], p[k]));
-            let c = (dot(e1, e2) / (norm(e1) * norm(e2))).clamp(-COS_CLAMP, COS_CLAMP);
-            let cot = (c / (1.0 - c * c).sqrt()).max(0.0);
-            if !cot.is_finite() {
-                continue;
-            }
+            let cot = rig_geom::corner_cotangent(p, k, COS_CLAMP);
             if let Some(e) = find(t[(k + 1) % 3], t[(k + 2) % 3]) {
                 w[e] += 0.5 * cot;
             }

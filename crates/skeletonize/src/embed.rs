@@ -1,0 +1,146 @@
+//! Embedding: where a joint sits in its region, the region's volume, the limb's
+//! thickness, and Au et al.'s boundary-ring refinement (`--ring-embedding`).
+
+use rig_geom::{dist, InsideTester, Real, Vec3};
+use rig_ir::{Contracted, Joint};
+
+/// The surface a skeleton is embedded in (normalised positions).
+pub(crate) struct Surface<'a> {
+    pub orig: &'a [Vec3],
+    pub cpos: &'a [Vec3],
+    pub area: &'a [Real],
+    /// For closed meshes.
+    pub inside: Option<&'a InsideTester<'a>>,
+}
+
+impl Surface<'_> {
+    /// A limb's thickness over these vertices: the median distance from their original to
+    /// their contracted, near-medial positions (`None` for no vertices).
+    pub(crate) fn thickness(&self, vs: impl Iterator<Item = u32>) -> Option<Real> {
+        let mut t: Vec<Real> =
+            vs.map(|v| dist(self.orig[v as usize], self.cpos[v as usize])).collect();
+        let mid = t.len() / 2;
+        (!t.is_empty()).then(|| *t.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1)
+    }
+
+    /// Where a node with these vertices sits: the centroid of their original positions.
+    /// The centroid of a curved surface patch (an ear, a bent paw) can fall outside a
+    /// closed mesh: then the centroid of their contracted positions, which medial
+    /// attraction keeps inside, or else the inside contracted vertex nearest to it.
+    /// Returns whether it was moved.
+    pub(crate) fn place(&self, ms: &[u32]) -> (Vec3, bool) {
+        let c = centroid(ms.iter().map(|&v| self.orig[v as usize]));
+        // The centroid of up to three vertices lies on the surface itself, where the
+        // inside test can go either way: it counts as outside.
+        let Some(inside) = self.inside.filter(|t| ms.len() < 4 || !t.contains(c)) else {
+            return (c, false);
+        };
+        let inner = centroid(ms.iter().map(|&v| self.cpos[v as usize]));
+        let fallback = || {
+            ms.iter()
+                .map(|&v| self.cpos[v as usize])
+                .filter(|&q| inside.contains(q))
+                .min_by(|a, b| dist(*a, c).total_cmp(&dist(*b, c)))
+        };
+        match Some(inner).filter(|&q| inside.contains(q)).or_else(fallback) {
+            Some(q) => (q, true),
+            None => (c, false),
+        }
+    }
+
+    /// A region's volume, estimated as Σ (vertex area × distance to the joint) / 3.
+    pub(crate) fn volume(&self, ms: &[u32], c: Vec3) -> Real {
+        ms.iter().map(|&v| self.area[v as usize] * dist(self.orig[v as usize], c)).sum::<Real>()
+            / 3.0
+    }
+}
+
+/// Au et al.'s embedding refinement: a joint with two or more tree neighbours moves to
+/// the length-weighted mean of the centres of the boundary rings between its region and
+/// theirs (each ring's centre is the mean of its edges' midpoints, on the original
+/// surface) — the middle of the limb's cross-sections rather than the centroid of a patch
+/// that may lean to one side. Leaves keep the centroid of their region. On a closed mesh a
+/// position outside the surface is not taken.
+pub(crate) fn refine_embedding(
+    joints: &mut [Joint],
+    joint_of_vertex: &[u32],
+    contracted: &Contracted,
+    inside: Option<&InsideTester>,
+) {
+    let g = &contracted.graph;
+    let orig = &g.welded.positions;
+    // ring (a < b) -> (Σ midpoint · length, Σ length)
+    let mut rings: rig_geom::FastMap<(u32, u32), (Vec3, Real)> = Default::default();
+    for e in &g.edges {
+        if e.kind != rig_ir::EdgeKind::Mesh {
+            continue;
+        }
+        let (a, b) = (joint_of_vertex[e.a as usize], joint_of_vertex[e.b as usize]);
+        if a == b {
+            continue;
+        }
+        let (pa, pb) = (orig[e.a as usize], orig[e.b as usize]);
+        let len = dist(pa, pb);
+        let mid = rig_geom::scale(rig_geom::add(pa, pb), 0.5 * len);
+        let r = rings.entry((a.min(b), a.max(b))).or_insert(([0.0; 3], 0.0));
+        r.0 = rig_geom::add(r.0, mid);
+        r.1 += len;
+    }
+    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); joints.len()];
+    for (j, joint) in joints.iter().enumerate() {
+        if let Some(p) = joint.parent {
+            neighbours[j].push(p);
+            neighbours[p as usize].push(j as u32);
+        }
+    }
+    for (j, joint) in joints.iter_mut().enumerate() {
+        if neighbours[j].len() < 2 {
+            continue;
+        }
+        let (mut sum, mut weight) = ([0.0; 3], 0.0);
+        for &k in &neighbours[j] {
+            let key = ((j as u32).min(k), (j as u32).max(k));
+            if let Some(&(m, len)) = rings.get(&key) {
+                if len > 0.0 {
+                    // Each ring counts by its length: its centre is m / len.
+                    sum = rig_geom::add(sum, m);
+                    weight += len;
+                }
+            }
+        }
+        if weight == 0.0 {
+            continue;
+        }
+        let p = rig_geom::scale(sum, 1.0 / weight);
+        if inside.is_none_or(|t| t.contains(p)) {
+            joint.position = g.normalization.to_user(p);
+        }
+    }
+}
+
+pub(crate) fn centroid(points: impl Iterator<Item = Vec3>) -> Vec3 {
+    let (mut s, mut k) = ([0.0; 3], 0.0);
+    for p in points {
+        for c in 0..3 {
+            s[c] += p[c];
+        }
+        k += 1.0;
+    }
+    if k == 0.0 {
+        return s;
+    }
+    [s[0] / k, s[1] / k, s[2] / k]
+}
+
+/// A third of the area of each vertex's incident triangles.
+pub(crate) fn vertex_areas(v: &[Vec3], tris: &[[u32; 3]]) -> Vec<Real> {
+    let mut a = vec![0.0; v.len()];
+    for t in tris {
+        let ar =
+            rig_geom::triangle_area(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]) / 3.0;
+        for &i in t {
+            a[i as usize] += ar;
+        }
+    }
+    a
+}

@@ -8,6 +8,7 @@ mod graph;
 mod inside;
 mod kdtree;
 mod mat4;
+mod pieces;
 
 pub use bvh::TriangleBvh;
 pub use graph::{Graph, Heap};
@@ -16,6 +17,7 @@ pub use kdtree::KdTree;
 pub use mat4::{
     mat4_apply, mat4_mul, mat4_rotation, mat4_scaling, mat4_translation, Mat4, MAT4_IDENTITY,
 };
+pub use pieces::{components, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT};
 
 pub type Real = f64;
 pub type Vec3 = [Real; 3];

@@ -285,9 +285,21 @@ pub struct SkeletonReport {
     pub moved_inside: u64,
     /// Joints added where a leaf's region ended in two or more separate tips.
     pub tips_split: u64,
+    /// Small separate pieces of the mesh (eyes, teeth, buckles), which get no joint of
+    /// their own, and the curve nodes that stood for them.
+    pub small_pieces: Vec<SmallPiece>,
+    pub pieces_absorbed: u64,
     /// Curve-skeleton edges removed to make a tree (joint indices after renumbering are
     /// not stable for removed edges, so these are the two joints' positions, user units).
     pub loops_cut: Vec<[[Real; 3]; 2]>,
+}
+
+/// A small separate piece of the mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SmallPiece {
+    pub vertices: u64,
+    /// The mean of its vertices, in the user's units.
+    pub centre: [Real; 3],
 }
 
 /// Output of `skeletonize`: the contracted frame plus the joint tree.

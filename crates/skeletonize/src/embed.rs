@@ -11,6 +11,9 @@ pub(crate) struct Surface<'a> {
     pub area: &'a [Real],
     /// For closed meshes.
     pub inside: Option<&'a InsideTester<'a>>,
+    /// Vertices of small separate pieces (eyes, teeth): they neither place a joint nor
+    /// make a tip (empty: none).
+    pub in_piece: &'a [bool],
 }
 
 impl Surface<'_> {
@@ -24,11 +27,23 @@ impl Surface<'_> {
     }
 
     /// Where a node with these vertices sits: the centroid of their original positions.
-    /// The centroid of a curved surface patch (an ear, a bent paw) can fall outside a
+    /// Small separate pieces' vertices do not count where there are others. The centroid of
+    /// a curved surface patch (an ear, a bent paw) can fall outside a
     /// closed mesh: then the centroid of their contracted positions, which medial
     /// attraction keeps inside, or else the inside contracted vertex nearest to it.
     /// Returns whether it was moved.
     pub(crate) fn place(&self, ms: &[u32]) -> (Vec3, bool) {
+        let own: Vec<u32>;
+        let ms = if self.in_piece.is_empty() {
+            ms
+        } else {
+            own = ms.iter().copied().filter(|&v| !self.in_piece[v as usize]).collect();
+            if own.is_empty() {
+                ms
+            } else {
+                &own
+            }
+        };
         let c = centroid(ms.iter().map(|&v| self.orig[v as usize]));
         // The centroid of up to three vertices lies on the surface itself, where the
         // inside test can go either way: it counts as outside.
@@ -46,6 +61,19 @@ impl Surface<'_> {
             Some(q) => (q, true),
             None => (c, false),
         }
+    }
+
+    /// The deepest point of a region: of its vertices' contracted (near-medial) positions
+    /// inside the surface, the one farthest from the nearest surface vertex. Where limbs
+    /// meet (the hips) a region's centroid lies near the surface between them (the crotch);
+    /// this is the middle of the junction. `None` when no contracted position is inside.
+    pub(crate) fn deepest(&self, ms: &[u32], surface: &rig_geom::KdTree) -> Option<Vec3> {
+        ms.iter()
+            .map(|&v| self.cpos[v as usize])
+            .filter(|&q| self.inside.is_none_or(|t| t.contains(q)))
+            .map(|q| (q, surface.nearest(q).map_or(0.0, |x| x.1)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|x| x.0)
     }
 
     /// A region's volume, estimated as Σ (vertex area × distance to the joint) / 3.

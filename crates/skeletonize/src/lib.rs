@@ -45,9 +45,22 @@ use rig_ir::{Contracted, Joint, Skeleton, SkeletonReport};
 use embed::Surface;
 use nodes::Nodes;
 
+/// How the root is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RootRule {
+    /// At the body's centre: the tree's volume-weighted median, moved to the branching
+    /// joint where the limbs that reach the ground meet (the hips) when there is one.
+    Centre,
+    /// The joint whose region has the largest volume (the paper's rule).
+    Volume,
+}
+
 /// Options of the `skeletonize` stage; see `skeletonize --help`.
 #[derive(Debug, Clone)]
 pub struct Options {
+    pub root: RootRule,
+    /// The model's up axis (0 = x, 1 = y, 2 = z): where "the ground" is for the root.
+    pub up_axis: usize,
     /// Edges shorter than this × the median contracted edge length are merged first.
     pub short_edge_ratio: Real,
     /// Weight of the shape (quadric) cost, w_a in Au et al.
@@ -87,6 +100,8 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Options {
         Options {
+            root: RootRule::Centre,
+            up_axis: 1,
             short_edge_ratio: 0.25,
             w_shape: 1.0,
             w_sampling: 0.3,
@@ -160,16 +175,21 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     // 3. Embedding on the original surface; 4. region volumes.
     let area = embed::vertex_areas(orig, tris);
     let inside = encloses(&contracted).then(|| InsideTester::new(orig, tris));
-    let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref() };
+    // Small separate pieces (eyes, teeth, a tuft's strands) give no joint of their own.
+    let pieces = rig_geom::small_pieces(orig, tris);
+    let mut in_piece = vec![false; n];
+    for &v in pieces.iter().flatten() {
+        in_piece[v as usize] = true;
+    }
+    let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref(), in_piece: &in_piece };
     let (centre, moved): (Vec<Vec3>, Vec<bool>) =
         curve.members.iter().map(|ms| surface.place(ms)).unzip();
     let volume: Vec<Real> =
         curve.members.iter().zip(&centre).map(|(ms, &c)| surface.volume(ms, c)).collect();
-    let root = tree::root_by_volume(&volume);
+    let heaviest = tree::root_by_volume(&volume);
 
     // 5. Tree: maximum spanning tree by importance, BFS order from the root.
     let tree = tree::spanning_tree(&curve.edges, &curve.members);
-    let (order, parent) = tree::rooted(&tree.adj, root);
     let loops_cut = tree
         .cut
         .iter()
@@ -181,12 +201,47 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         })
         .collect();
     let scale = 1.0 / g.normalization.scale;
+    let (order, parent) = tree::rooted(&tree.adj, heaviest);
+    let removed = vec![false; m];
+    let mut nodes = Nodes { members: curve.members, parent, removed, centre, volume, moved, order };
+
+    let absorbed = if pieces.is_empty() { 0 } else { nodes::absorb_pieces(&mut nodes, &in_piece) };
+
+    // The root: at the body's centre (where the legs meet), or the paper's largest region.
+    let root = match options.root {
+        RootRule::Volume => heaviest,
+        RootRule::Centre => {
+            let adj = tree::adjacency(&nodes.parent, &nodes.removed);
+            let up = options.up_axis;
+            let low: Vec<Real> = nodes
+                .members
+                .iter()
+                .map(|ms| ms.iter().map(|&v| orig[v as usize][up]).fold(Real::INFINITY, Real::min))
+                .collect();
+            let (lo, hi) = orig.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(l, h), p| {
+                (l.min(p[up]), h.max(p[up]))
+            });
+            tree::centre_root(
+                &adj,
+                heaviest,
+                &nodes.centre,
+                &nodes.volume,
+                &low,
+                lo + 0.1 * (hi - lo),
+            )
+        }
+    };
+    if root != heaviest || absorbed > 0 {
+        let adj = tree::adjacency(&nodes.parent, &nodes.removed);
+        let (order, parent) = tree::rooted(&adj, root);
+        nodes.order = order;
+        nodes.parent = parent;
+    }
+
     // 6. Simplify: the tree as parent links over nodes; merged nodes hand their members on.
     // Leaves holding separate tips are split first when an exact count is asked for (the
     // count then merges the shortest bones), after chain merging and spur pruning otherwise.
     // A node that took over merged nodes' vertices moves to the centre of its new region.
-    let removed = vec![false; m];
-    let mut nodes = Nodes { members: curve.members, parent, removed, centre, volume, moved, order };
     let mut merged_nodes = 0u64;
     let mut tips_split = 0;
     if options.joints.is_none() && !options.keep_curve_skeleton {
@@ -244,6 +299,14 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             (joints, vols) = simplify::split_to_count(joints, vols, &user, target);
         }
     }
+    // The root, where limbs meet, goes to the middle of the junction (see `deepest`; an
+    // open surface has no inside to be deep in).
+    if options.root == RootRule::Centre && joints.len() > 1 && surface.inside.is_some() {
+        let tree = rig_geom::KdTree::new(orig);
+        if let Some(p) = surface.deepest(&joints[0].vertices, &tree) {
+            joints[0].position = g.normalization.to_user(p);
+        }
+    }
     let mut joint_of_vertex = vec![0u32; n];
     for (j, joint) in joints.iter_mut().enumerate() {
         joint.name = if j == 0 { "root".to_string() } else { format!("joint_{j}") };
@@ -264,6 +327,16 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         merged_nodes,
         moved_inside,
         tips_split,
+        small_pieces: pieces
+            .iter()
+            .map(|piece| rig_ir::SmallPiece {
+                vertices: piece.len() as u64,
+                centre: g
+                    .normalization
+                    .to_user(embed::centroid(piece.iter().map(|&v| orig[v as usize]))),
+            })
+            .collect(),
+        pieces_absorbed: absorbed,
         loops_cut,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })

@@ -89,11 +89,18 @@ pub(crate) fn split_tips(
             min_persistence: ratio * r,
             min_area: 2.0 * std::f64::consts::PI * r * r,
         };
-        let region = &nodes.members[au];
-        let Some(split) = tips::split_region(region, graph, &height, surface.area, &mut local, t)
+        // Small separate pieces (an eyeball joined to the head) are no tips: they stay
+        // with the stem.
+        let (region, pieces): (Vec<u32>, Vec<u32>) = nodes.members[au]
+            .iter()
+            .partition(|&&v| surface.in_piece.is_empty() || !surface.in_piece[v as usize]);
+        let Some(mut split) =
+            tips::split_region(&region, graph, &height, surface.area, &mut local, t)
         else {
             continue;
         };
+        split.stem.extend(pieces);
+        split.stem.sort_unstable();
         let at = nodes.order.iter().position(|&x| x == a).unwrap() + 1;
         let mut new_nodes = Vec::new();
         for part in split.parts {
@@ -115,4 +122,35 @@ pub(crate) fn split_tips(
         nodes.order.splice(at..at, new_nodes);
     }
     added
+}
+
+/// Hands every node that stands for a small separate piece (most of its vertices lie in
+/// one, `in_piece`) to its nearest ancestor that does not, with its vertices and its
+/// children: an eyeball, a tooth or a strand of a tuft gets no joint of its own. The root
+/// is never handed on. Returns how many nodes were removed.
+pub(crate) fn absorb_pieces(nodes: &mut Nodes, in_piece: &[bool]) -> u64 {
+    let mut removed = 0;
+    for i in 0..nodes.order.len() {
+        let a = nodes.order[i] as usize;
+        let p = nodes.parent[a];
+        if nodes.removed[a] || p == u32::MAX {
+            continue;
+        }
+        let ms = &nodes.members[a];
+        let inside = ms.iter().filter(|&&v| in_piece[v as usize]).count();
+        if 2 * inside <= ms.len() {
+            continue;
+        }
+        // Parents come first in `order`, so `p` is already a node that stays.
+        let moved = std::mem::take(&mut nodes.members[a]);
+        nodes.members[p as usize].extend(moved);
+        for c in 0..nodes.parent.len() {
+            if nodes.parent[c] == a as u32 {
+                nodes.parent[c] = p;
+            }
+        }
+        nodes.removed[a] = true;
+        removed += 1;
+    }
+    removed
 }

@@ -90,7 +90,8 @@ fn every_dev_mesh_gives_a_valid_tree() {
 /// spur pruning too, which hand a merged joint's vertices to the joints that stay: at the
 /// centroid of its vertices' original positions or, where that is not inside a closed
 /// mesh (or is on it: three vertices or fewer), at the centroid of their contracted
-/// positions or at one of them.
+/// positions or at one of them. The root is at one of its contracted positions (the
+/// deepest: the middle of the junction where the limbs meet).
 #[test]
 fn joints_sit_at_the_centre_of_their_regions() {
     let mut paths =
@@ -117,7 +118,10 @@ fn joints_sit_at_the_centre_of_their_regions() {
                     tester.as_ref().is_some_and(|t| j.vertices.len() < 4 || !t.contains(c))
                         && (near(centroid(cpos, &j.vertices))
                             || j.vertices.iter().any(|&v| near(cpos[v as usize])));
-                !(near(c) || fallback)
+                // The root, where limbs meet, is at the deepest of its contracted positions.
+                let junction =
+                    j.parent.is_none() && j.vertices.iter().any(|&v| near(cpos[v as usize]));
+                !(near(c) || fallback || junction)
             })
             .map(|j| j.name.as_str())
             .collect();

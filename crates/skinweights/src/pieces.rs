@@ -1,17 +1,12 @@
-//! Separate pieces of the mesh and the bones weights are measured to.
+//! The bones weights are measured to, and small separate pieces.
 //!
-//! A *small separate piece* (an eyeball, a tooth, a buckle, one strand of a tuft) is a
-//! connected component of the welded triangles with less than [`PIECE_MAX_AREA`] of the
-//! mesh's area and an extent under [`PIECE_MAX_EXTENT`] of its diagonal, and not the
-//! largest component. Whatever the method, such a piece moves rigidly with one bone: the
-//! one nearest to its centre (smooth weights would shear it).
+//! A small separate piece ([`rig_geom::small_pieces`]: an eyeball, a tooth, a buckle, one
+//! strand of a tuft) moves rigidly with one bone whatever the method: the one nearest to
+//! its centre (smooth weights would shear it).
 
-use rig_geom::{add, closest_on_segment, dist2, dot, scale, sub, Aabb, Real, Vec3};
+use rig_geom::{add, closest_on_segment, dist2, dot, scale, sub, Real, Vec3};
 
-/// A piece is small below this fraction of the mesh's total area…
-pub const PIECE_MAX_AREA: Real = 0.01;
-/// …and this fraction of the mesh's bounding-box diagonal.
-pub const PIECE_MAX_EXTENT: Real = 0.1;
+pub use rig_geom::{components, small_pieces};
 
 /// A leaf beyond which the mesh runs on as a tube for more than this many times its radius
 /// (the 90th percentile of the distances from the axis) is a real joint in mid-limb, not
@@ -109,75 +104,6 @@ impl Bones {
     }
 }
 
-/// Connected components of the triangles: for every vertex its component, and the number
-/// of components (a vertex no triangle uses is a component of its own).
-pub fn components(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usize) {
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            let up = parent[parent[x as usize] as usize];
-            parent[x as usize] = up;
-            x = up;
-        }
-        x
-    }
-    for t in triangles {
-        let r0 = find(&mut parent, t[0]);
-        for &v in &t[1..] {
-            let r = find(&mut parent, v);
-            if r != r0 {
-                // The smaller root wins: labels do not depend on the union order's details.
-                let (lo, hi) = if r < r0 { (r, r0) } else { (r0, r) };
-                parent[hi as usize] = lo;
-            }
-        }
-    }
-    let mut label = vec![u32::MAX; n];
-    let mut count = 0u32;
-    let mut comp = vec![0u32; n];
-    for v in 0..n {
-        let r = find(&mut parent, v as u32) as usize;
-        if label[r] == u32::MAX {
-            label[r] = count;
-            count += 1;
-        }
-        comp[v] = label[r];
-    }
-    (comp, count as usize)
-}
-
-/// The small separate pieces of the mesh, each as its sorted vertex list (see the module
-/// docs), in order of their lowest vertex.
-pub fn small_pieces(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
-    let (comp, count) = components(positions.len(), triangles);
-    if count < 2 {
-        return Vec::new();
-    }
-    let mut area = vec![0.0; count];
-    for t in triangles {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        area[comp[t[0] as usize] as usize] += rig_geom::triangle_area(a, b, c);
-    }
-    let total: Real = area.iter().sum();
-    let diagonal = Aabb::of_points(positions).diagonal();
-    let mut boxes = vec![Aabb::EMPTY; count];
-    let mut members: Vec<Vec<u32>> = vec![Vec::new(); count];
-    for (v, &c) in comp.iter().enumerate() {
-        boxes[c as usize].grow(positions[v]);
-        members[c as usize].push(v as u32);
-    }
-    let largest = (0..count).max_by(|&x, &y| area[x].total_cmp(&area[y]).then(y.cmp(&x)));
-    (0..count)
-        .filter(|&c| Some(c) != largest)
-        .filter(|&c| {
-            area[c] > 0.0
-                && area[c] < PIECE_MAX_AREA * total
-                && boxes[c].diagonal() < PIECE_MAX_EXTENT * diagonal
-        })
-        .map(|c| std::mem::take(&mut members[c]))
-        .collect()
-}
-
 /// The joint whose bone is nearest to the centre of `piece`.
 pub(crate) fn owner_of(piece: &[u32], positions: &[Vec3], bones: &Bones) -> Option<u32> {
     let mut c = [0.0; 3];
@@ -194,29 +120,6 @@ pub(crate) fn owner_of(piece: &[u32], positions: &[Vec3], bones: &Bones) -> Opti
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A tetrahedron of size `s` at `o`, its vertices numbered from `base`.
-    fn tetra(o: Vec3, s: Real, base: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p = vec![o, [o[0] + s, o[1], o[2]], [o[0], o[1] + s, o[2]], [o[0], o[1], o[2] + s]];
-        let t = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
-        (p, t.iter().map(|f| f.map(|i| i + base)).collect())
-    }
-
-    #[test]
-    fn a_tiny_separate_piece_is_small_and_the_body_is_not() {
-        let (mut p, mut t) = tetra([0.0; 3], 1.0, 0);
-        let (p2, t2) = tetra([0.2, 0.2, 0.2], 0.01, 4);
-        p.extend(p2);
-        t.extend(t2);
-        // A large second part is not small.
-        let (p3, t3) = tetra([2.0, 0.0, 0.0], 0.9, 8);
-        p.extend(p3);
-        t.extend(t3);
-        let (comp, count) = components(p.len(), &t);
-        assert_eq!(count, 3);
-        assert_eq!(comp, [0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2]);
-        assert_eq!(small_pieces(&p, &t), vec![vec![4, 5, 6, 7]]);
-    }
 
     #[test]
     fn a_leaf_in_mid_limb_drives_the_rest_of_it_and_an_end_marker_does_not() {

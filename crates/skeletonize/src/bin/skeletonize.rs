@@ -2,14 +2,31 @@
 
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{Parser, ValueEnum};
 use rig_ir::Contracted;
 use stage_cli::{input_name, CliError, IoArgs, Log};
 
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Root {
+    /// The body's centre: the tree's volume-weighted median, moved to the joint where the
+    /// limbs that reach the ground meet (the hips) when there is one.
+    Centre,
+    /// The joint whose region has the largest volume (the paper's rule).
+    Volume,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Axis {
+    X,
+    Y,
+    Z,
+}
+
 /// Stage 3 of meshrig: collapse the contracted mesh to a curve skeleton (Au et al. 2008),
-/// place each joint at the centre of the surface region it represents, pick the root (the
-/// largest region) and build the joint tree (loops are cut). Reads a contracted frame (from
-/// `contract`), writes a skeleton frame.
+/// place each joint at the centre of the surface region it represents, build the joint
+/// tree (loops are cut) and root it at the body's centre. Small separate pieces (eyes,
+/// teeth, buckles) get no joints. Reads a contracted frame (from `contract`), writes a
+/// skeleton frame.
 ///
 /// Example: mesh-graph cat.obj | contract | skeletonize | rig-inspect
 #[derive(Debug, Parser)]
@@ -17,6 +34,12 @@ use stage_cli::{input_name, CliError, IoArgs, Log};
 struct Cli {
     #[command(flatten)]
     io: IoArgs,
+    /// Where the root goes.
+    #[arg(long, value_enum, default_value_t = Root::Centre)]
+    root: Root,
+    /// The model's up axis (where the ground is, for the root).
+    #[arg(long, value_enum, default_value_t = Axis::Y)]
+    up_axis: Axis,
     /// Merge contracted edges shorter than this × their median length first.
     #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().short_edge_ratio)]
     short_edge_ratio: f64,
@@ -70,6 +93,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let shown = input_name(path);
     let contracted: Contracted = stage_cli::read_frame(path)?;
     let options = skeletonize::Options {
+        root: match cli.root {
+            Root::Centre => skeletonize::RootRule::Centre,
+            Root::Volume => skeletonize::RootRule::Volume,
+        },
+        up_axis: cli.up_axis as usize,
         short_edge_ratio: cli.short_edge_ratio,
         w_shape: cli.w_shape,
         w_sampling: cli.w_sampling,
@@ -94,6 +122,14 @@ fn run(cli: Cli) -> Result<(), CliError> {
         r.tips_split,
         r.loops_cut.len()
     ));
+    if !r.small_pieces.is_empty() {
+        log.info(format_args!(
+            "{} small separate pieces ({} vertices) joined their nearest joint instead of getting their own ({} nodes)",
+            r.small_pieces.len(),
+            r.small_pieces.iter().map(|p| p.vertices).sum::<u64>(),
+            r.pieces_absorbed
+        ));
+    }
     let size = stage_cli::write_frame(cli.io.output.as_deref(), &s)?;
     log.done(format_args!(
         "{} joints, {:.1} MiB frame",

@@ -8,6 +8,7 @@ mod graph;
 mod inside;
 mod kdtree;
 mod mat4;
+mod mirror;
 mod pieces;
 
 pub use bvh::TriangleBvh;
@@ -17,6 +18,7 @@ pub use kdtree::KdTree;
 pub use mat4::{
     mat4_apply, mat4_mul, mat4_rotation, mat4_scaling, mat4_translation, Mat4, MAT4_IDENTITY,
 };
+pub use mirror::{mirror_plane, MirrorPlane};
 pub use pieces::{components, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT};
 
 pub type Real = f64;
@@ -132,6 +134,44 @@ pub fn corner_cotangent(p: [Vec3; 3], k: usize, cos_clamp: Real) -> Real {
     let c = (dot(e1, e2) / (norm(e1) * norm(e2))).clamp(-cos_clamp, cos_clamp);
     // NaN (no angle) becomes 0 here: `max` ignores it.
     (c / (1.0 - c * c).sqrt()).max(0.0)
+}
+
+/// The point of triangle `(a, b, c)` nearest to `p` (Ericson, *Real-Time Collision
+/// Detection*, 5.1.5).
+pub fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = sub(p, b);
+    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return add(a, scale(ab, d1 / (d1 - d3)));
+    }
+    let cp = sub(p, c);
+    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return add(a, scale(ac, d2 / (d2 - d6)));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return add(b, scale(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
+    }
+    let denom = va + vb + vc;
+    if !(denom.abs() > 0.0) {
+        return a;
+    }
+    let (v, w) = (vb / denom, vc / denom);
+    add(a, add(scale(ab, v), scale(ac, w)))
 }
 
 /// Area of triangle `(a, b, c)`.
@@ -266,6 +306,17 @@ mod tests {
         assert_eq!(closest_on_segment([-1.0, 1.0, 0.0], a, b), a);
         assert_eq!(closest_on_segment([5.0, 1.0, 1.0], a, b), b);
         assert_eq!(closest_on_segment([5.0, 1.0, 1.0], a, a), a);
+    }
+
+    #[test]
+    fn closest_point_on_a_triangle_in_every_region() {
+        let (a, b, c) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert!(dist(closest_on_triangle([0.2, 0.2, 1.0], a, b, c), [0.2, 0.2, 0.0]) < 1e-12);
+        assert_eq!(closest_on_triangle([-1.0, -1.0, 0.0], a, b, c), a);
+        assert_eq!(closest_on_triangle([2.0, -0.5, 0.0], a, b, c), b);
+        assert_eq!(closest_on_triangle([0.5, -1.0, 0.0], a, b, c), [0.5, 0.0, 0.0]);
+        let q = closest_on_triangle([1.0, 1.0, 0.0], a, b, c);
+        assert!(dist(q, [0.5, 0.5, 0.0]) < 1e-12, "{q:?}");
     }
 
     #[test]

@@ -285,13 +285,31 @@ pub struct SkeletonReport {
     pub moved_inside: u64,
     /// Joints added where a leaf's region ended in two or more separate tips.
     pub tips_split: u64,
+    /// Joints added to split long trunk bones (spine, neck, tail).
+    pub trunk_joints_added: u64,
     /// Small separate pieces of the mesh (eyes, teeth, buckles), which get no joint of
     /// their own, and the curve nodes that stood for them.
     pub small_pieces: Vec<SmallPiece>,
     pub pieces_absorbed: u64,
+    /// The mesh's best mirror plane (whether or not it was close enough to be used).
+    pub mirror: Option<MirrorReport>,
+    /// Joint pairs `[a, b]` that are mirror images of each other (`a` named `…_L` or `…_R`
+    /// and `b` the other); empty when the skeleton was not made symmetric.
+    pub mirror_pairs: Vec<[u32; 2]>,
     /// Curve-skeleton edges removed to make a tree (joint indices after renumbering are
     /// not stable for removed edges, so these are the two joints' positions, user units).
     pub loops_cut: Vec<[[Real; 3]; 2]>,
+}
+
+/// A mirror plane `dot(p − point, normal) = 0` (user units) and its residual: the mean
+/// distance of the mirrored surface from the surface, as a fraction of the diagonal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MirrorReport {
+    pub point: [Real; 3],
+    pub normal: [Real; 3],
+    pub residual: Real,
+    /// Whether the skeleton was made symmetric about it.
+    pub used: bool,
 }
 
 /// A small separate piece of the mesh.
@@ -402,6 +420,8 @@ pub struct HeatReport {
     pub components_without_visible_bone: u64,
     /// Vertices the solution left without weight (bound to their nearest bone instead).
     pub unweighted_vertices: u64,
+    /// Influences removed because they formed a second patch of their joint's weight.
+    pub island_influences_removed: u64,
 }
 
 /// Output of `skinweights`: the skeleton frame plus skin weights per welded vertex.

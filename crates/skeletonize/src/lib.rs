@@ -36,6 +36,8 @@ mod embed;
 mod nodes;
 mod phase1;
 mod simplify;
+mod subdivide;
+mod symmetry;
 mod tips;
 mod tree;
 
@@ -61,6 +63,13 @@ pub struct Options {
     pub root: RootRule,
     /// The model's up axis (0 = x, 1 = y, 2 = z): where "the ground" is for the root.
     pub up_axis: usize,
+    /// Make the skeleton mirror-symmetric when the mesh's mirror plane has a residual of at
+    /// most this fraction of the diagonal (0: never). The posed horse_v1987 has 0.034;
+    /// smpl_man 0.0012, decimated_knight 0.0027, the elephant and test_animation 0.0002.
+    pub symmetry: Real,
+    /// Split a trunk bone (spine, neck, tail: on the mirror plane, or thick) longer than
+    /// this × the skeleton's span (its longest leaf-to-leaf path) into equal parts; 0: never.
+    pub spine_segment: Real,
     /// Edges shorter than this × the median contracted edge length are merged first.
     pub short_edge_ratio: Real,
     /// Weight of the shape (quadric) cost, w_a in Au et al.
@@ -102,6 +111,8 @@ impl Default for Options {
         Options {
             root: RootRule::Centre,
             up_axis: 1,
+            symmetry: 0.005,
+            spine_segment: 0.06,
             short_edge_ratio: 0.25,
             w_shape: 1.0,
             w_sampling: 0.3,
@@ -134,6 +145,8 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         ("w-sampling", options.w_sampling),
         ("tip-persistence", options.tip_persistence),
         ("max-bone", options.max_bone),
+        ("symmetry", options.symmetry),
+        ("spine-segment", options.spine_segment),
     ] {
         if !(value.is_finite() && value >= 0.0) {
             return Err(Error::BadOption { name, value, why: "must be 0 or positive" });
@@ -307,11 +320,89 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             joints[0].position = g.normalization.to_user(p);
         }
     }
+    for (joint, v) in joints.iter_mut().zip(&vols) {
+        joint.volume = v * scale * scale * scale;
+    }
+    // A mirror-symmetric body gets a mirror-symmetric skeleton (not with an exact count).
+    let plane = (options.symmetry > 0.0 && options.joints.is_none())
+        .then(|| rig_geom::mirror_plane(orig, tris))
+        .flatten();
+    let mut mirror_pairs = Vec::new();
+    let mut central = None;
+    let used = plane.filter(|p| p.residual <= options.symmetry);
+    if let Some(p) = used {
+        let sym = symmetry::symmetrize(joints, orig, g.normalization, &p, inside.as_ref());
+        joints = sym.joints;
+        mirror_pairs = sym.pairs;
+        // Central means trunk only where the plane has limbs on both sides (a flat figure
+        // lying in its own mirror plane has every joint central).
+        central = (!mirror_pairs.is_empty()).then_some(sym.central);
+    }
+    // Long trunk bones (spine, neck, tail) get joints.
+    let mut subdivided = 0;
+    if options.joints.is_none() && !options.keep_curve_skeleton {
+        let index;
+        let place = |vs: &[u32]| surface.place(vs).0;
+        let is_in = |q: Vec3| surface.inside.is_none_or(|t| t.contains(q));
+        let body = subdivide::Body {
+            orig,
+            norm: g.normalization,
+            up: options.up_axis,
+            place: &place,
+            inside: &is_in,
+        };
+        (joints, index, subdivided) = subdivide::subdivide(
+            joints,
+            central.as_deref().zip(used.as_ref()),
+            &body,
+            options.spine_segment,
+        );
+        for pair in &mut mirror_pairs {
+            *pair = pair.map(|k| index[k as usize]);
+        }
+    }
+    // A small piece belongs to the joint of the body vertex nearest its centre (where it
+    // attaches), so that no joint stands for pieces alone.
+    if !pieces.is_empty() {
+        let body: Vec<u32> = (0..n as u32).filter(|&v| !in_piece[v as usize]).collect();
+        let tree = rig_geom::KdTree::with_subset(orig, body);
+        let mut joint_of = vec![0u32; n];
+        for (j, joint) in joints.iter().enumerate() {
+            for &v in &joint.vertices {
+                joint_of[v as usize] = j as u32;
+            }
+        }
+        for joint in joints.iter_mut() {
+            joint.vertices.retain(|&v| !in_piece[v as usize]);
+        }
+        for piece in &pieces {
+            let c = embed::centroid(piece.iter().map(|&v| orig[v as usize]));
+            let v = tree.nearest(c).map_or(piece[0], |x| x.0);
+            joints[joint_of[v as usize] as usize].vertices.extend(piece);
+        }
+    }
     let mut joint_of_vertex = vec![0u32; n];
+    let sides = match plane.filter(|_| !mirror_pairs.is_empty()) {
+        Some(p) => {
+            symmetry::side_names(&joints, &mirror_pairs, &p, g.normalization, options.up_axis)
+        }
+        None => vec![""; joints.len()],
+    };
+    let base: Vec<usize> = {
+        let mut b: Vec<usize> = (0..joints.len()).collect();
+        for &[x, y] in &mirror_pairs {
+            let m = x.min(y) as usize;
+            b[x as usize] = m;
+            b[y as usize] = m;
+        }
+        b
+    };
     for (j, joint) in joints.iter_mut().enumerate() {
-        joint.name = if j == 0 { "root".to_string() } else { format!("joint_{j}") };
+        joint.name = match j {
+            0 => "root".to_string(),
+            _ => format!("joint_{}{}", base[j], sides[j]),
+        };
         joint.vertices.sort_unstable();
-        joint.volume = vols[j] * scale * scale * scale;
         for &v in &joint.vertices {
             joint_of_vertex[v as usize] = j as u32;
         }
@@ -327,6 +418,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         merged_nodes,
         moved_inside,
         tips_split,
+        trunk_joints_added: subdivided,
         small_pieces: pieces
             .iter()
             .map(|piece| rig_ir::SmallPiece {
@@ -337,6 +429,13 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             })
             .collect(),
         pieces_absorbed: absorbed,
+        mirror: plane.map(|p| rig_ir::MirrorReport {
+            point: g.normalization.to_user(p.point),
+            normal: p.normal,
+            residual: p.residual,
+            used: used.is_some(),
+        }),
+        mirror_pairs,
         loops_cut,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })

@@ -111,8 +111,130 @@ fn small_separate_pieces_get_no_joints() {
         }
         for j in &s.joints {
             let k = j.vertices.iter().filter(|&&v| in_piece[v as usize]).count();
-            assert!(k < j.vertices.len(), "{name}: {} stands for small pieces only", j.name);
+            assert!(
+                k == 0 || k < j.vertices.len(),
+                "{name}: {} stands for small pieces only",
+                j.name
+            );
         }
         eprintln!("{name}: {} joints, {} nodes absorbed", s.joints.len(), s.report.pieces_absorbed);
+    }
+}
+
+/// The diagonal of the source mesh's bounding box (user units).
+fn diagonal(s: &Skeleton) -> Real {
+    rig_geom::Aabb::of_points(&s.contracted.graph.source.positions).diagonal()
+}
+
+/// Symmetric bodies get mirror-symmetric skeletons: every joint has a joint at its mirror
+/// image within 2 % of the diagonal, as many joints on each side of the plane, and paired
+/// joints named `…_L` / `…_R` with the same stem. test_animation's plane is normal to z,
+/// its figure lying in it: every joint is on the plane.
+#[test]
+fn symmetric_bodies_get_mirrored_skeletons() {
+    if test_data::shared_data().is_none() {
+        return;
+    }
+    for name in [
+        "smpl_man.obj",
+        "smplx_neutral.obj",
+        "decimated_knight.off",
+        "test_animation.off",
+        "camel_b.obj",
+    ] {
+        let s = skeleton_of(&dev_mesh(name).unwrap(), &Options::default());
+        let m = s.report.mirror.unwrap_or_else(|| panic!("{name}: no mirror plane"));
+        assert!(m.used, "{name}: residual {:.4}, not used", m.residual);
+        let plane = rig_geom::MirrorPlane { point: m.point, normal: m.normal, residual: 0.0 };
+        let tol = 0.02 * diagonal(&s);
+        let mut worst: Real = 0.0;
+        for j in &s.joints {
+            let image = plane.reflect(j.position);
+            let d = s
+                .joints
+                .iter()
+                .map(|k| rig_geom::dist(k.position, image))
+                .fold(Real::INFINITY, Real::min);
+            worst = worst.max(d / diagonal(&s));
+            assert!(
+                d <= tol,
+                "{name}: {} has no mirror image ({:.4} of the diagonal)",
+                j.name,
+                d / diagonal(&s)
+            );
+        }
+        let side = |k: &rig_ir::Joint| plane.side(k.position) / diagonal(&s);
+        let left = s.joints.iter().filter(|k| side(k) > 0.015).count();
+        let right = s.joints.iter().filter(|k| side(k) < -0.015).count();
+        assert_eq!(left, right, "{name}");
+        for &[a, b] in &s.report.mirror_pairs {
+            let (x, y) = (&s.joints[a as usize].name, &s.joints[b as usize].name);
+            let stem = |n: &str| n.trim_end_matches("_L").trim_end_matches("_R").to_string();
+            assert_eq!(stem(x), stem(y), "{name}");
+            let mut ends = [&x[x.len() - 2..], &y[y.len() - 2..]];
+            ends.sort();
+            assert_eq!(ends, ["_L", "_R"], "{name}: {x} / {y}");
+        }
+        eprintln!(
+            "{name:<22} residual {:.4}: {} pairs, {left} joints a side, worst mirror distance {worst:.4}",
+            m.residual,
+            s.report.mirror_pairs.len()
+        );
+    }
+}
+
+/// The posed horse (its mirror residual is over 3 % of the diagonal) is not forced into
+/// symmetry: no pairs, no side names.
+#[test]
+fn a_posed_horse_is_not_made_symmetric() {
+    let Some(path) = dev_mesh("horse_v1987.off") else { return };
+    let s = skeleton_of(&path, &Options::default());
+    let m = s.report.mirror.unwrap();
+    assert!(m.residual > 0.03 && !m.used, "{m:?}");
+    assert!(s.report.mirror_pairs.is_empty());
+    assert!(s.joints.iter().all(|j| !j.name.ends_with("_L") && !j.name.ends_with("_R")));
+}
+
+/// Humanoids have a spine and a neck: on the path from the root (the hips) to the head (the
+/// highest leaf), at least three joints up to and including the one where the arms branch
+/// off, and a neck joint between that one and the head.
+#[test]
+fn humanoids_have_a_spine_and_a_neck() {
+    if test_data::shared_data().is_none() {
+        return;
+    }
+    for name in ["smpl_man.obj", "smplx_neutral.obj", "decimated_knight.off", "test_animation.off"]
+    {
+        let s = skeleton_of(&dev_mesh(name).unwrap(), &Options::default());
+        let children = rig_ir::children_of(&s.joints);
+        let head = (0..s.joints.len())
+            .filter(|&k| children[k].is_empty())
+            .max_by(|&a, &b| s.joints[a].position[1].total_cmp(&s.joints[b].position[1]))
+            .unwrap();
+        let mut path = vec![head];
+        while let Some(p) = s.joints[*path.last().unwrap()].parent {
+            path.push(p as usize);
+        }
+        path.reverse();
+        // The chest: the highest joint on the path where an arm (a chain of two joints or
+        // more) branches off.
+        let size = |k: usize| {
+            let mut n = 0;
+            let mut stack = vec![k];
+            while let Some(x) = stack.pop() {
+                n += 1;
+                stack.extend(children[x].iter().copied());
+            }
+            n
+        };
+        let chest = (1..path.len() - 1)
+            .rev()
+            .find(|&i| children[path[i]].iter().any(|&c| c != path[i + 1] && size(c) >= 2));
+        let spine = chest.unwrap_or(0);
+        let neck = chest.map_or(0, |c| path.len() - 2 - c);
+        let names: Vec<&str> = path.iter().map(|&k| s.joints[k].name.as_str()).collect();
+        eprintln!("{name:<22} root → head {names:?}: {spine} spine joints, {neck} neck");
+        assert!(spine >= 3, "{name}: {spine} spine joints: {names:?}");
+        assert!(neck >= 1, "{name}: no neck: {names:?}");
     }
 }

@@ -90,15 +90,20 @@ fn every_dev_mesh_gives_a_valid_tree() {
 /// spur pruning too, which hand a merged joint's vertices to the joints that stay: at the
 /// centroid of its vertices' original positions or, where that is not inside a closed
 /// mesh (or is on it: three vertices or fewer), at the centroid of their contracted
-/// positions or at one of them. The root is at one of its contracted positions (the
-/// deepest: the middle of the junction where the limbs meet).
+/// positions or at one of them. The root is placed by its own rule (the middle of the
+/// junction, see `anatomy.rs`), and symmetry moves joints onto the mirror plane or to the
+/// mirror image of their pair: it is off here.
 #[test]
 fn joints_sit_at_the_centre_of_their_regions() {
     let mut paths =
         vec![test_data::fixture("cat_lowres.obj"), test_data::fixture("hand_lowres.obj")];
     paths.extend(test_data::shared_mesh("smpl_man.obj"));
     for path in paths {
-        let s = skeleton_of(&path);
+        let source = mesh_io::load_path(&path, None).unwrap();
+        let graph = mesh_graph::run(source, &Default::default()).unwrap();
+        let contracted = contract::run(graph, &Default::default()).unwrap();
+        let options = skeletonize::Options { symmetry: 0.0, ..Default::default() };
+        let s = skeletonize::run(contracted, &options).unwrap();
         let g = &s.contracted.graph;
         let (orig, cpos) = (&g.welded.positions, &s.contracted.positions);
         let centroid = |p: &[[f64; 3]], vs: &[u32]| {
@@ -118,10 +123,7 @@ fn joints_sit_at_the_centre_of_their_regions() {
                     tester.as_ref().is_some_and(|t| j.vertices.len() < 4 || !t.contains(c))
                         && (near(centroid(cpos, &j.vertices))
                             || j.vertices.iter().any(|&v| near(cpos[v as usize])));
-                // The root, where limbs meet, is at the deepest of its contracted positions.
-                let junction =
-                    j.parent.is_none() && j.vertices.iter().any(|&v| near(cpos[v as usize]));
-                !(near(c) || fallback || junction)
+                !(near(c) || fallback || j.parent.is_none())
             })
             .map(|j| j.name.as_str())
             .collect();

@@ -146,6 +146,7 @@ pub(crate) fn solve(
         hidden_vertices: sources.hidden,
         components_without_visible_bone: sources.blind_components,
         unweighted_vertices: 0,
+        island_influences_removed: 0,
     };
     Ok((top, report))
 }

@@ -32,6 +32,7 @@
 //! [`pieces`]) are bound rigidly to the bone nearest to them, one influence each.
 
 pub mod heat;
+pub mod islands;
 pub mod pieces;
 pub mod skeleton_file;
 
@@ -482,6 +483,26 @@ fn compute(
         }
         report.dominant_vertices[w[0].0 as usize] += 1;
         offsets.push(influences.len() as u32);
+    }
+    // Bone heat: one patch per joint and mesh part.
+    if let Some(h) = heat_report.as_mut() {
+        let (part, _) = rig_geom::components(n, &graph_frame.welded.triangles);
+        // Normalising again can lift a small weight over the threshold: until none is left.
+        for _ in 0..4 {
+            let mesh_edges =
+                graph_frame.edges.iter().filter(|e| e.kind == EdgeKind::Mesh).map(|e| [e.a, e.b]);
+            let removed;
+            (offsets, removed) =
+                islands::remove_islands(&offsets, &mut influences, mesh_edges, &part);
+            h.island_influences_removed += removed;
+            if removed == 0 {
+                break;
+            }
+        }
+        report.dominant_vertices.iter_mut().for_each(|d| *d = 0);
+        for i in 0..n {
+            report.dominant_vertices[influences[offsets[i] as usize].joint as usize] += 1;
+        }
     }
     report.heat = heat_report;
     Ok((offsets, influences, report))

@@ -37,9 +37,20 @@ struct Cli {
     /// Where the root goes.
     #[arg(long, value_enum, default_value_t = Root::Centre)]
     root: Root,
-    /// The model's up axis (where the ground is, for the root).
+    /// The model's up axis (where the ground is, for the root; which side is left).
     #[arg(long, value_enum, default_value_t = Axis::Y)]
     up_axis: Axis,
+    /// Make the skeleton mirror-symmetric (paired limbs mirrored, named `_L`/`_R`) when the
+    /// mesh's mirror plane has a residual of at most TOL × its diagonal.
+    #[arg(long, value_name = "TOL", default_value_t = skeletonize::Options::default().symmetry)]
+    symmetry: f64,
+    /// Never make the skeleton symmetric (same as --symmetry 0).
+    #[arg(long)]
+    no_symmetry: bool,
+    /// Split a trunk bone (spine, neck, tail, head) longer than RATIO × the skeleton's
+    /// span into equal parts. 0: never.
+    #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().spine_segment)]
+    spine_segment: f64,
     /// Merge contracted edges shorter than this × their median length first.
     #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().short_edge_ratio)]
     short_edge_ratio: f64,
@@ -98,6 +109,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Root::Volume => skeletonize::RootRule::Volume,
         },
         up_axis: cli.up_axis as usize,
+        symmetry: if cli.no_symmetry { 0.0 } else { cli.symmetry },
+        spine_segment: cli.spine_segment,
         short_edge_ratio: cli.short_edge_ratio,
         w_shape: cli.w_shape,
         w_sampling: cli.w_sampling,
@@ -113,15 +126,33 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;
     log.info(format_args!(
-        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away, {} moved inside the surface, {} added at separate tips), {} loop edges cut",
+        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away, {} moved inside the surface, {} added at separate tips), {} loop edges cut, {} joints added in the trunk",
         r.short_edge_merges,
         r.half_edge_collapses,
         r.curve_nodes,
         r.merged_nodes,
         r.moved_inside,
         r.tips_split,
-        r.loops_cut.len()
+        r.loops_cut.len(),
+        r.trunk_joints_added
     ));
+    if let Some(m) = &r.mirror {
+        log.info(format_args!(
+            "mirror plane normal ({:.3}, {:.3}, {:.3}), residual {:.4} of the diagonal: {}",
+            m.normal[0],
+            m.normal[1],
+            m.normal[2],
+            m.residual,
+            if m.used {
+                format!(
+                    "{} joint pairs mirrored, central joints on the plane",
+                    r.mirror_pairs.len()
+                )
+            } else {
+                "not symmetric enough, skeleton left as it is".to_string()
+            }
+        ));
+    }
     if !r.small_pieces.is_empty() {
         log.info(format_args!(
             "{} small separate pieces ({} vertices) joined their nearest joint instead of getting their own ({} nodes)",

@@ -128,12 +128,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
     };
     if let Some(h) = &rig.report.heat {
         log.info(format_args!(
-            "bone heat on {} vertices{}: {} hidden from their nearest bone, {} components saw no bone, {} left cold",
+            "bone heat on {} vertices{}: {} hidden from their nearest bone, {} components saw no bone, {} left cold, {} influences in second patches removed",
             h.vertices,
             if h.on_proxy { " (the contraction proxy)" } else { "" },
             h.hidden_vertices,
             h.components_without_visible_bone,
-            h.unweighted_vertices
+            h.unweighted_vertices,
+            h.island_influences_removed
         ));
     }
     if rig.report.rigid_pieces > 0 {

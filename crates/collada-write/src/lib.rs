@@ -8,15 +8,17 @@
 //! armature node, a `Name_array` of joint sids, row-major inverse bind matrices, the scene
 //! pose equal to the bind pose, and `vertex_weights` per source position.
 //!
-//! Joints carry no rotation in the bind pose: each joint's `<matrix>` is the translation
-//! from its parent, and its inverse bind matrix is the translation by minus its position.
+//! Each joint's bind frame ([`bind_frames`]) has its local +y along its bone, with a roll
+//! from the up axis (mirror-symmetric on a symmetric skeleton): a joint's `<matrix>` is
+//! that frame relative to its parent's, and its inverse bind matrix the frame's inverse.
+//! The demo animation bends each joint about its own +x.
 
 use std::fmt::Write as _;
 use std::io::Write;
 
 use rig_geom::{
-    cross, mat4_mul as mul, mat4_rotation, mat4_translation as translation, norm, scale, sub, Mat4,
-    Real, Vec3, MAT4_IDENTITY,
+    cross, mat4_from, mat4_mul as mul, mat4_rigid_inverse, mat4_rotation, norm, scale, Mat4, Real,
+    Vec3, MAT4_IDENTITY,
 };
 use rig_ir::Rig;
 use xml::writer::{EmitterConfig, EventWriter, XmlEvent};
@@ -61,13 +63,37 @@ impl UpAxis {
         }
     }
 
-    fn vector(self) -> Vec3 {
+    pub fn vector(self) -> Vec3 {
         match self {
             UpAxis::X => [1.0, 0.0, 0.0],
             UpAxis::Y => [0.0, 1.0, 0.0],
             UpAxis::Z => [0.0, 0.0, 1.0],
         }
     }
+}
+
+/// Every joint's bind frame in the user's coordinates (rotation from
+/// [`rig_geom::bone_frames`], translation = the joint's position): local +y along the
+/// bone, the roll from `up` — and, for bones along `up`, from the forward direction: the
+/// skeleton's mirror plane's `normal × up` where it was made symmetric, else the axis
+/// after `up` (z for y up, x for z up, y for x up).
+pub fn bind_frames(rig: &Rig, up: Vec3) -> Vec<Mat4> {
+    let s = &rig.skeleton;
+    let positions: Vec<Vec3> = s.joints.iter().map(|j| j.position).collect();
+    let parents: Vec<Option<u32>> = s.joints.iter().map(|j| j.parent).collect();
+    let fallback = [up[2], up[0], up[1]];
+    let forward = s
+        .report
+        .mirror
+        .filter(|m| m.used)
+        .map(|m| cross(m.normal, up))
+        .filter(|f| norm(*f) > 1e-6)
+        .map_or(fallback, |f| scale(f, 1.0 / norm(f)));
+    rig_geom::bone_frames(&positions, &parents, up, forward)
+        .into_iter()
+        .zip(&positions)
+        .map(|(r, &p)| mat4_from(r, p))
+        .collect()
 }
 
 /// Options of `collada-write`; see `collada-write --help`.
@@ -161,8 +187,13 @@ fn numbers(values: impl IntoIterator<Item = Real>) -> String {
 }
 
 /// The matrices' numbers, row-major, one after the other.
+/// Row-major matrices; entries that are rounding noise against the matrix's largest (a
+/// rotation's 1e-21 off an axis) are written as 0.
 fn matrices(ms: impl IntoIterator<Item = Mat4>) -> String {
-    numbers(ms.into_iter().flat_map(|m| m.into_iter().flatten()))
+    numbers(ms.into_iter().flat_map(|m| {
+        let big = m.iter().flatten().fold(1.0, |a: Real, x| a.max(x.abs()));
+        m.into_iter().flatten().map(move |x| if x.abs() < 1e-15 * big { 0.0 } else { x })
+    }))
 }
 
 fn finite(what: &str, values: &[Real]) -> Result<(), Error> {
@@ -427,7 +458,8 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.leaf("bind_shape_matrix", &[], &identity)?;
     let jn_id = format!("{skin_id}-joints");
     w.source(&jn_id, "Name_array", joints.len(), &joint_ids.join(" "), 1, &[("JOINT", "name")])?;
-    let ibm = matrices(joint_pos.iter().map(|&q| translation(scale(q, -1.0))));
+    let world = bind_frames(rig, options.up_axis.vector());
+    let ibm = matrices(world.iter().map(mat4_rigid_inverse));
     let ibm_id = format!("{skin_id}-bind_poses");
     w.source(&ibm_id, "float_array", 16 * joints.len(), &ibm, 16, &[("TRANSFORM", "float4x4")])?;
     // One weight per (position, influence); weights are shared by welded duplicates.
@@ -480,10 +512,14 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.close()?; // controller
     w.close()?; // library_controllers
 
-    // local transforms: translation from the parent (the root: from the armature's origin)
-    let local: Vec<Vec3> = joints
+    // local transforms: the frame relative to the parent's (the root: to the armature's)
+    let local: Vec<Mat4> = joints
         .iter()
-        .map(|j| sub(j.position, j.parent.map_or([0.0; 3], |p| joint_pos[p as usize])))
+        .zip(&world)
+        .map(|(j, m)| match j.parent {
+            Some(p) => mul(&mat4_rigid_inverse(&world[p as usize]), m),
+            None => *m,
+        })
         .collect();
     let children = rig_ir::children_of(joints);
 
@@ -494,23 +530,13 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
         if !animated.is_empty() {
             w.open("library_animations", &[])?;
             for &k in &animated {
-                let c = children[k][0];
-                let bone = sub(joint_pos[c], joint_pos[k]);
-                let mut axis = cross(bone, options.up_axis.vector());
-                if norm(axis) <= 1e-9 * norm(bone) {
-                    axis = cross(bone, [1.0, 0.0, 0.0]);
-                    if norm(axis) <= 1e-9 * norm(bone) {
-                        axis = cross(bone, [0.0, 0.0, 1.0]);
-                    }
-                }
-                let l = norm(axis);
-                let axis = if l > 0.0 { axis.map(|x| x / l) } else { [1.0, 0.0, 0.0] };
                 let id = &joint_ids[k];
                 let anim = ids.take(&format!("{id}-anim"));
                 w.open("animation", &[("id", &anim), ("name", id)])?;
                 let out = matrices([0.0, 0.5, 1.0].map(|t: Real| {
-                    let bend = mat4_rotation(axis, (options.demo_degrees * t).to_radians());
-                    mul(&translation(local[k]), &bend)
+                    let bend =
+                        mat4_rotation([1.0, 0.0, 0.0], (options.demo_degrees * t).to_radians());
+                    mul(&local[k], &bend)
                 }));
                 let input = format!("{anim}-input");
                 w.source(&input, "float_array", 3, "0 0.5 1", 1, &[("TIME", "float")])?;
@@ -563,7 +589,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
             Step::Open(k) => {
                 let id = &joint_ids[k];
                 w.open("node", &[("id", id), ("name", id), ("sid", id), ("type", "JOINT")])?;
-                w.leaf("matrix", &[("sid", "transform")], &matrices([translation(local[k])]))?;
+                w.leaf("matrix", &[("sid", "transform")], &matrices([local[k]]))?;
                 stack.push(Step::Close);
                 for &c in children[k].iter().rev() {
                     stack.push(Step::Open(c));

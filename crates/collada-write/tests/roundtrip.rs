@@ -5,8 +5,9 @@ mod common;
 use common::{dae_of, read_back, rig_of};
 use test_data::fixture;
 
-/// Mesh, joints (bind and scene pose), hierarchy and weights survive the round trip, on a
-/// mesh with UV seams and quads, an open one, and one whose file splits vertices.
+/// Mesh, joints (bind and scene pose, frames along the bones), hierarchy and weights survive
+/// the round trip, on a mesh with UV seams and quads, an open one, and one whose file
+/// splits vertices.
 #[test]
 fn skeleton_weights_and_mesh_read_back_equal_the_rig() {
     for name in ["spot_control_mesh.obj", "hand_lowres.obj", "webxr_hand_left_bind.obj"] {
@@ -32,6 +33,29 @@ fn skeleton_weights_and_mesh_read_back_equal_the_rig() {
                 );
             }
             assert_eq!(back.parents[k], j.parent.map(|p| p as usize), "{name}: joint {k}");
+            for r in 0..3 {
+                for c in 0..4 {
+                    let (a, b) = (back.bind_frames[k][r][c], back.scene_frames[k][r][c]);
+                    assert!((a - b).abs() <= 1e-12 * scale, "{name}: joint {k} frame");
+                }
+            }
+        }
+        // Each joint's +y runs along its bone: to one of its children, or on from its
+        // parent for a leaf.
+        let children = rig_ir::children_of(joints);
+        for (k, j) in joints.iter().enumerate() {
+            let f = &back.bind_frames[k];
+            let y = [f[0][1], f[1][1], f[2][1]];
+            let unit = |v: [f64; 3]| rig_geom::scale(v, 1.0 / rig_geom::norm(v));
+            let along = |v: [f64; 3]| rig_geom::dot(y, unit(v)) > 1.0 - 1e-9;
+            let ok = match (children[k].is_empty(), j.parent) {
+                (false, _) => children[k]
+                    .iter()
+                    .any(|&c| along(rig_geom::sub(joints[c].position, j.position))),
+                (true, Some(p)) => along(rig_geom::sub(j.position, joints[p as usize].position)),
+                (true, None) => true,
+            };
+            assert!(ok, "{name}: joint {k}'s +y is not along its bone");
         }
         let of_source = &rig.skeleton.contracted.graph.welded.vertex_of_source;
         assert_eq!(back.weights.len(), src.positions.len(), "{name}: one weight list per position");

@@ -16,7 +16,8 @@ pub use graph::{Graph, Heap};
 pub use inside::InsideTester;
 pub use kdtree::KdTree;
 pub use mat4::{
-    mat4_apply, mat4_mul, mat4_rotation, mat4_scaling, mat4_translation, Mat4, MAT4_IDENTITY,
+    mat4_apply, mat4_from, mat4_mul, mat4_rigid_inverse, mat4_rotation, mat4_scaling,
+    mat4_translation, Mat4, MAT4_IDENTITY,
 };
 pub use mirror::{mirror_plane, MirrorPlane};
 pub use pieces::{components, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT};
@@ -174,6 +175,90 @@ pub fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     add(a, add(scale(ab, v), scale(ac, w)))
 }
 
+/// A rotation for every joint of a tree whose local +y axis runs along its bone — to its
+/// child; where it branches, to the child most in line with the bone coming in (at the
+/// root, the child with the largest subtree); from its parent for a leaf — with a stable
+/// roll: local +x is `y × up` (`y × forward` where the bone runs
+/// nearly along `up`), +z completes the right-handed frame. Row-major 3×3, the columns
+/// are the local axes in world coordinates. `up` and `forward` (perpendicular unit
+/// vectors) should lie in a mirror-symmetric body's plane: mirrored bones then get
+/// mirrored frames (y and z mirrored, x mirrored and flipped), the convention of
+/// animation tools' mirror operations. A joint with no bone length at all keeps its
+/// parent's frame (identity at the root).
+pub fn bone_frames(
+    positions: &[Vec3],
+    parents: &[Option<u32>],
+    up: Vec3,
+    forward: Vec3,
+) -> Vec<[[Real; 3]; 3]> {
+    let n = positions.len();
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (k, p) in parents.iter().enumerate() {
+        if let Some(p) = p {
+            children[*p as usize].push(k);
+        }
+    }
+    let mut size = vec![1usize; n];
+    for k in (0..n).rev() {
+        if let Some(p) = parents[k] {
+            size[p as usize] += size[k];
+        }
+    }
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut out = vec![identity; n];
+    for k in 0..n {
+        // The chain goes on along the child most in line with the bone coming in (the neck
+        // at the chest, not an arm); at the root, into the largest subtree.
+        let main = match parents[k] {
+            Some(p) => {
+                let incoming = sub(positions[k], positions[p as usize]);
+                let along = |c: usize| {
+                    let d = sub(positions[c], positions[k]);
+                    let l = norm(d) * norm(incoming);
+                    if l > 0.0 {
+                        dot(d, incoming) / l
+                    } else {
+                        -2.0
+                    }
+                };
+                children[k]
+                    .iter()
+                    .copied()
+                    .max_by(|&a, &b| along(a).total_cmp(&along(b)).then(b.cmp(&a)))
+            }
+            None => {
+                children[k].iter().copied().max_by(|&a, &b| size[a].cmp(&size[b]).then(b.cmp(&a)))
+            }
+        };
+        let dir = match (main, parents[k]) {
+            (Some(c), _) => sub(positions[c], positions[k]),
+            (None, Some(p)) => sub(positions[k], positions[p as usize]),
+            (None, None) => [0.0; 3],
+        };
+        let l = norm(dir);
+        let inherited = parents[k].map_or(identity, |p| out[p as usize]);
+        if !(l > 0.0) {
+            out[k] = inherited;
+            continue;
+        }
+        let y = scale(dir, 1.0 / l);
+        let reference = if dot(y, up).abs() < 0.9 { up } else { forward };
+        let x = cross(y, reference);
+        let lx = norm(x);
+        if !(lx > 1e-12) {
+            out[k] = inherited;
+            continue;
+        }
+        let x = scale(x, 1.0 / lx);
+        let z = cross(x, y);
+        // Rounding noise (1e-21 where an axis is exactly along a coordinate) is zero.
+        let c = |v: Real| if v.abs() < 1e-15 { 0.0 } else { v };
+        out[k] =
+            [[c(x[0]), c(y[0]), c(z[0])], [c(x[1]), c(y[1]), c(z[1])], [c(x[2]), c(y[2]), c(z[2])]];
+    }
+    out
+}
+
 /// Area of triangle `(a, b, c)`.
 #[inline]
 pub fn triangle_area(a: Vec3, b: Vec3, c: Vec3) -> Real {
@@ -317,6 +402,46 @@ mod tests {
         assert_eq!(closest_on_triangle([0.5, -1.0, 0.0], a, b, c), [0.5, 0.0, 0.0]);
         let q = closest_on_triangle([1.0, 1.0, 0.0], a, b, c);
         assert!(dist(q, [0.5, 0.5, 0.0]) < 1e-12, "{q:?}");
+    }
+
+    #[test]
+    fn bone_frames_point_y_along_bones_and_mirror_with_the_body() {
+        // Hips, a chest with arms out along ±x (two joints each) and a head up; y up,
+        // facing +z.
+        let p = [
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [1.0, 0.1, 0.0],
+            [-1.0, 0.1, 0.0],
+            [0.0, 1.0, 0.0],
+            [2.0, 0.1, 0.0],
+            [-2.0, 0.1, 0.0],
+        ];
+        let parents = [None, Some(0), Some(1), Some(1), Some(1), Some(2), Some(3)];
+        let f = bone_frames(&p, &parents, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
+        let axis = |k: usize, c: usize| [f[k][0][c], f[k][1][c], f[k][2][c]];
+        // Right-handed and orthonormal.
+        for k in 0..7 {
+            let (x, y, z) = (axis(k, 0), axis(k, 1), axis(k, 2));
+            assert!(dist(cross(x, y), z) < 1e-12);
+            assert!((norm(x) - 1.0).abs() < 1e-12 && dot(x, y).abs() < 1e-12);
+        }
+        // The hips and the chest point up the body (at the chest, the neck goes on in line
+        // with the spine, not an arm).
+        assert!(dist(axis(0, 1), [0.0, 1.0, 0.0]) < 1e-12);
+        assert!(dist(axis(1, 1), [0.0, 1.0, 0.0]) < 1e-12);
+        // The left arm's y runs to the hand; the leaf (hand) keeps the arm's direction.
+        assert!(dist(axis(2, 1), [1.0, 0.0, 0.0]) < 1e-12);
+        assert!(dist(axis(5, 1), [1.0, 0.0, 0.0]) < 1e-12);
+        // Mirror (x → −x): y and z mirror, x mirrors and flips.
+        let m = |v: Vec3| [-v[0], v[1], v[2]];
+        for (a, b) in [(2, 3), (5, 6)] {
+            assert!(dist(axis(b, 1), m(axis(a, 1))) < 1e-12);
+            assert!(dist(axis(b, 2), m(axis(a, 2))) < 1e-12);
+            assert!(dist(axis(b, 0), scale(m(axis(a, 0)), -1.0)) < 1e-12);
+        }
+        // Bones along up take their roll from forward.
+        assert!(dist(axis(1, 0), cross([0.0, 1.0, 0.0], [0.0, 0.0, 1.0])) < 1e-12);
     }
 
     #[test]

@@ -44,6 +44,29 @@ pub fn mat4_rotation(axis: Vec3, radians: Real) -> Mat4 {
     m
 }
 
+/// The affine matrix with rotation (or any 3×3 part) `r` and translation `t`.
+pub fn mat4_from(r: [[Real; 3]; 3], t: Vec3) -> Mat4 {
+    let mut m = MAT4_IDENTITY;
+    for i in 0..3 {
+        m[i][..3].copy_from_slice(&r[i]);
+        m[i][3] = t[i];
+    }
+    m
+}
+
+/// The inverse of a rigid transform (rotation `R`, translation `t`): `Rᵀ`, `−Rᵀ t`.
+pub fn mat4_rigid_inverse(m: &Mat4) -> Mat4 {
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = m[j][i];
+        }
+    }
+    let t = [m[0][3], m[1][3], m[2][3]];
+    let rt: Vec3 = std::array::from_fn(|i| -(r[i][0] * t[0] + r[i][1] * t[1] + r[i][2] * t[2]));
+    mat4_from(r, rt)
+}
+
 /// `m` applied to the point `p`.
 pub fn mat4_apply(m: &Mat4, p: Vec3) -> Vec3 {
     std::array::from_fn(|i| m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2] + m[i][3])
@@ -63,5 +86,13 @@ mod tests {
         let p = mat4_apply(&m, [1.0, 0.0, 0.0]);
         assert!((p[0] - 1.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12 && p[2].abs() < 1e-12);
         assert_eq!(mat4_mul(&MAT4_IDENTITY, &mat4_scaling([2.0; 3]))[1][1], 2.0);
+        // A rigid transform times its inverse is the identity.
+        let inv = mat4_rigid_inverse(&m);
+        let id = mat4_mul(&m, &inv);
+        for i in 0..4 {
+            for j in 0..4 {
+                assert!((id[i][j] - MAT4_IDENTITY[i][j]).abs() < 1e-12);
+            }
+        }
     }
 }

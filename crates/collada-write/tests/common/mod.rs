@@ -31,6 +31,10 @@ pub struct ReadBack {
     pub bind_positions: Vec<[f64; 3]>,
     /// World position of each joint from the scene's node transforms.
     pub scene_positions: Vec<[f64; 3]>,
+    /// Each joint's bind frame (the inverse of its inverse bind matrix) and its frame in
+    /// the scene (the node transforms composed).
+    pub bind_frames: Vec<rig_geom::Mat4>,
+    pub scene_frames: Vec<rig_geom::Mat4>,
     /// Parent (index into `joint_names`) from the node tree.
     pub parents: Vec<Option<usize>>,
     /// Per position: (joint index, weight).
@@ -96,14 +100,16 @@ pub fn read_back(text: &str) -> ReadBack {
     let joint_names: Vec<String> =
         names_el.text().unwrap().split_ascii_whitespace().map(str::to_string).collect();
     let ibm = floats(array_of(&src_of(joints_el, "INV_BIND_MATRIX")));
-    let bind_positions = ibm
+    let bind_frames: Vec<rig_geom::Mat4> = ibm
         .chunks(16)
         .map(|m| {
-            // Our IBMs are pure translations (row-major: translation at 3, 7, 11).
-            assert_eq!([m[0], m[5], m[10], m[15]], [1.0; 4]);
-            [-m[3], -m[7], -m[11]]
+            // Our IBMs are rigid (row-major): invert them to the joint's bind frame.
+            let m: rig_geom::Mat4 = std::array::from_fn(|i| std::array::from_fn(|j| m[4 * i + j]));
+            assert_eq!(m[3], [0.0, 0.0, 0.0, 1.0]);
+            rig_geom::mat4_rigid_inverse(&m)
         })
         .collect();
+    let bind_positions = bind_frames.iter().map(|m| [m[0][3], m[1][3], m[2][3]]).collect();
 
     let vw = child(skin, "vertex_weights");
     let wsrc = vw
@@ -124,20 +130,26 @@ pub fn read_back(text: &str) -> ReadBack {
         .collect();
 
     let mut scene_positions = vec![[f64::NAN; 3]; joint_names.len()];
+    let mut scene_frames = vec![rig_geom::MAT4_IDENTITY; joint_names.len()];
     let mut parents = vec![None; joint_names.len()];
     let scene = doc.descendants().find(|n| n.has_tag_name("visual_scene")).unwrap();
-    let mut stack: Vec<(roxmltree::Node, [f64; 3], Option<usize>)> =
-        scene.children().filter(|n| n.has_tag_name("node")).map(|n| (n, [0.0; 3], None)).collect();
+    let mut stack: Vec<(roxmltree::Node, rig_geom::Mat4, Option<usize>)> = scene
+        .children()
+        .filter(|n| n.has_tag_name("node"))
+        .map(|n| (n, rig_geom::MAT4_IDENTITY, None))
+        .collect();
     while let Some((node, origin, parent)) = stack.pop() {
         let m = floats(child(node, "matrix"));
-        let here = [origin[0] + m[3], origin[1] + m[7], origin[2] + m[11]];
+        let m: rig_geom::Mat4 = std::array::from_fn(|i| std::array::from_fn(|j| m[4 * i + j]));
+        let here = rig_geom::mat4_mul(&origin, &m);
         let mut me = parent;
         if node.attribute("type") == Some("JOINT") {
             let sid = node.attribute("sid").unwrap();
             assert_eq!(node.attribute("id"), Some(sid));
             assert_eq!(node.attribute("name"), Some(sid));
             let j = joint_names.iter().position(|n| n == sid).unwrap();
-            scene_positions[j] = here;
+            scene_positions[j] = [here[0][3], here[1][3], here[2][3]];
+            scene_frames[j] = here;
             parents[j] = parent;
             me = Some(j);
         }
@@ -151,7 +163,9 @@ pub fn read_back(text: &str) -> ReadBack {
         triangles,
         joint_names,
         bind_positions,
+        bind_frames,
         scene_positions,
+        scene_frames,
         parents,
         weights,
         animations,

@@ -72,6 +72,48 @@ impl UpAxis {
     }
 }
 
+/// For every joint, its bone's tail relative to its head (armature space) and its roll
+/// (radians), as Blender's COLLADA profile gives them: the tail at the child its frame's +y
+/// points to, or, for a leaf, half its parent's bone on along +y; the roll turns Blender's
+/// default orientation of the bone (the shortest rotation from +y) onto the frame's +x.
+fn bone_tips(positions: &[Vec3], children: &[Vec<usize>], world: &[Mat4]) -> Vec<(Vec3, Real)> {
+    let axis = |k: usize, c: usize| [world[k][0][c], world[k][1][c], world[k][2][c]];
+    let mut length = vec![0.0; positions.len()];
+    let mut out = Vec::with_capacity(positions.len());
+    for k in 0..positions.len() {
+        let y = axis(k, 1);
+        let along = children[k]
+            .iter()
+            .map(|&c| rig_geom::sub(positions[c], positions[k]))
+            .filter(|d| norm(*d) > 0.0)
+            .max_by(|a, b| {
+                (rig_geom::dot(*a, y) / norm(*a)).total_cmp(&(rig_geom::dot(*b, y) / norm(*b)))
+            });
+        // Parents come first, so a leaf's parent length is known.
+        let parent_len =
+            (0..k).rev().find(|&p| children[p].contains(&k)).map_or(0.0, |p| length[p]);
+        length[k] = match along {
+            Some(d) => norm(d),
+            None if parent_len > 0.0 => 0.5 * parent_len,
+            None => 1.0,
+        };
+        let tip = scale(y, length[k]);
+        // Blender's default x for a bone along y: the shortest rotation from +y applied to
+        // +x (a half turn about z for a bone along −y).
+        let default_x = if y[1] > -1.0 + 1e-9 {
+            let (vx, vz) = (y[0], y[2]);
+            let k = 1.0 / (1.0 + y[1]);
+            [1.0 - vx * vx * k, -vx, -vx * vz * k]
+        } else {
+            [-1.0, 0.0, 0.0]
+        };
+        let x = axis(k, 0);
+        let roll = rig_geom::dot(cross(default_x, x), y).atan2(rig_geom::dot(default_x, x));
+        out.push((tip, roll));
+    }
+    out
+}
+
 /// Every joint's bind frame in the user's coordinates (rotation from
 /// [`rig_geom::bone_frames`], translation = the joint's position): local +y along the
 /// bone, the roll from `up` — and, for bones along `up`, from the forward direction: the
@@ -580,17 +622,31 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     // Depth first with explicit closes.
     enum Step {
         Open(usize),
-        Close,
+        Close(usize),
     }
+    let tips = bone_tips(&joint_pos, &children, &world);
     let mut stack = vec![Step::Open(0)];
     while let Some(step) = stack.pop() {
         match step {
-            Step::Close => w.close()?,
+            Step::Close(k) => {
+                // Blender's own profile: where the bone's tail is and its roll (its importer
+                // otherwise points every bone along +y of the armature).
+                let (tip, roll) = tips[k];
+                w.open("extra", &[])?;
+                w.open("technique", &[("profile", "blender")])?;
+                for (i, axis) in ["tip_x", "tip_y", "tip_z"].into_iter().enumerate() {
+                    w.leaf(axis, &[("sid", axis), ("type", "float")], &numbers([tip[i]]))?;
+                }
+                w.leaf("roll", &[("sid", "roll"), ("type", "float")], &numbers([roll]))?;
+                w.close()?; // technique
+                w.close()?; // extra
+                w.close()?; // node
+            }
             Step::Open(k) => {
                 let id = &joint_ids[k];
                 w.open("node", &[("id", id), ("name", id), ("sid", id), ("type", "JOINT")])?;
                 w.leaf("matrix", &[("sid", "transform")], &matrices([local[k]]))?;
-                stack.push(Step::Close);
+                stack.push(Step::Close(k));
                 for &c in children[k].iter().rev() {
                     stack.push(Step::Open(c));
                 }

@@ -56,6 +56,16 @@ fn skeleton_weights_and_mesh_read_back_equal_the_rig() {
                 (true, None) => true,
             };
             assert!(ok, "{name}: joint {k}'s +y is not along its bone");
+            // Blender's profile puts the bone's tail on that child (a leaf: along +y).
+            let tip = back.tips[k];
+            assert!(along(tip), "{name}: joint {k}'s Blender tip is off its +y");
+            if !children[k].is_empty() {
+                let at_child = children[k].iter().any(|&c| {
+                    rig_geom::dist(rig_geom::add(j.position, tip), joints[c].position)
+                        <= 1e-9 * (1.0 + rig_geom::norm(j.position))
+                });
+                assert!(at_child, "{name}: joint {k}'s Blender tip is not at a child");
+            }
         }
         let of_source = &rig.skeleton.contracted.graph.welded.vertex_of_source;
         assert_eq!(back.weights.len(), src.positions.len(), "{name}: one weight list per position");

@@ -35,6 +35,8 @@ pub struct ReadBack {
     /// the scene (the node transforms composed).
     pub bind_frames: Vec<rig_geom::Mat4>,
     pub scene_frames: Vec<rig_geom::Mat4>,
+    /// Each joint's bone tail relative to its head, from Blender's profile.
+    pub tips: Vec<[f64; 3]>,
     /// Parent (index into `joint_names`) from the node tree.
     pub parents: Vec<Option<usize>>,
     /// Per position: (joint index, weight).
@@ -131,6 +133,7 @@ pub fn read_back(text: &str) -> ReadBack {
 
     let mut scene_positions = vec![[f64::NAN; 3]; joint_names.len()];
     let mut scene_frames = vec![rig_geom::MAT4_IDENTITY; joint_names.len()];
+    let mut tips = vec![[f64::NAN; 3]; joint_names.len()];
     let mut parents = vec![None; joint_names.len()];
     let scene = doc.descendants().find(|n| n.has_tag_name("visual_scene")).unwrap();
     let mut stack: Vec<(roxmltree::Node, rig_geom::Mat4, Option<usize>)> = scene
@@ -150,6 +153,17 @@ pub fn read_back(text: &str) -> ReadBack {
             let j = joint_names.iter().position(|n| n == sid).unwrap();
             scene_positions[j] = [here[0][3], here[1][3], here[2][3]];
             scene_frames[j] = here;
+            let blender = node
+                .children()
+                .filter(|n| n.has_tag_name("extra"))
+                .flat_map(|e| e.children())
+                .find(|t| t.has_tag_name("technique") && t.attribute("profile") == Some("blender"))
+                .expect("every joint has Blender's profile");
+            let value = |tag: &str| {
+                let n = blender.children().find(|n| n.has_tag_name(tag)).unwrap();
+                n.text().unwrap().trim().parse::<f64>().unwrap()
+            };
+            tips[j] = [value("tip_x"), value("tip_y"), value("tip_z")];
             parents[j] = parent;
             me = Some(j);
         }
@@ -166,6 +180,7 @@ pub fn read_back(text: &str) -> ReadBack {
         bind_frames,
         scene_positions,
         scene_frames,
+        tips,
         parents,
         weights,
         animations,

@@ -352,3 +352,57 @@ fn a_straight_arm_keeps_a_joint_near_its_elbow() {
     }
     assert!(mid_arm(&plain, -1.0) + mid_arm(&plain, 1.0) < 2, "the case this guards");
 }
+
+/// The limb tips of a standing body, from the mesh alone: the connected pieces of its
+/// lowest `low` of the height (feet or hooves) and, with `side` > 0, on either side the
+/// lowest piece of the outermost `side` of its width along x above the lowest fifth
+/// (hands and flippers hang below shoulder armour; toes can reach as far out).
+fn standing_tips(s: &Skeleton, low: Real, side: Real) -> Vec<(String, Vec3)> {
+    let adj = adjacency(s);
+    let p = &s.contracted.graph.welded.positions;
+    let b = rig_geom::Aabb::of_points(p);
+    let ext = rig_geom::sub(b.max, b.min);
+    let is_low: Vec<bool> = p.iter().map(|q| q[1] < b.min[1] + low * ext[1]).collect();
+    let mut tips: Vec<(String, Vec3)> = pieces(&adj, &is_low)
+        .iter()
+        .enumerate()
+        .map(|(k, m)| (format!("foot {}", k + 1), mean(p, m)))
+        .collect();
+    if side > 0.0 {
+        for (name, sign) in [("left hand", 1.0), ("right hand", -1.0)] {
+            let edge = if sign > 0.0 { b.max[0] } else { b.min[0] };
+            // Above the feet (their toes can reach as far out).
+            let outer: Vec<bool> = p
+                .iter()
+                .map(|q| sign * (q[0] - edge) > -side * ext[0] && q[1] > b.min[1] + 0.2 * ext[1])
+                .collect();
+            let lowest = pieces(&adj, &outer)
+                .iter()
+                .map(|m| mean(p, m))
+                .min_by(|a, b| a[1].total_cmp(&b[1]));
+            tips.extend(lowest.map(|c| (name.to_string(), c)));
+        }
+    }
+    tips
+}
+
+/// Low-poly and open bodies keep every limb: a leaf at each of camel_b's four hooves
+/// (its mesh is cut open and welded back), at decimated_knight's feet and hands (1,000
+/// faces) and at the penguin's feet and flippers.
+#[test]
+fn low_poly_bodies_have_a_leaf_at_every_limb() {
+    if test_data::shared_data().is_none() {
+        return;
+    }
+    for (name, low, side, count) in [
+        ("camel_b.obj", 0.03, 0.0, 4),
+        ("decimated_knight.off", 0.05, 0.1, 4),
+        ("penguin.obj", 0.05, 0.08, 4),
+    ] {
+        let path = test_data::dev_meshes().into_iter().find(|p| p.ends_with(name)).unwrap();
+        let s = skeleton_of(&path);
+        let tips = standing_tips(&s, low, side);
+        assert_eq!(tips.len(), count, "{name}: the mesh test should find {count} limb tips");
+        assert_each_tip_has_its_own_leaf(name, &tips, &leaves(&s), 0.1);
+    }
+}

@@ -97,7 +97,9 @@ impl AxisGrid {
     }
 
     fn cell_of(&self, x: Real, k: usize) -> usize {
-        (((x - self.min[k]) / self.cell[k]).floor().max(0.0) as usize).min(self.res - 1)
+        // Truncation is the floor for the non-negative values kept here (and cheaper than
+        // libm's floor); a NaN becomes cell 0.
+        (((x - self.min[k]) / self.cell[k]).max(0.0) as usize).min(self.res - 1)
     }
 
     fn cell_range(&self, positions: &[Vec3], t: &[u32; 3]) -> ([usize; 2], [usize; 2]) {

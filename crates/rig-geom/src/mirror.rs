@@ -3,9 +3,10 @@
 //! Candidate planes pass through the area-weighted centroid, normal to the three axes and
 //! to the three principal directions of the surface. Each is scored by the mean distance
 //! from the mirror image of a sample of vertices to the surface (to the triangles around
-//! the nearest vertex); the best is refined a few times as the plane that best bisects the
-//! sample and the nearest surface points of its mirror image (pairs farther apart than
-//! twice the median are left out). The residual is the mean distance after refinement.
+//! the nearest vertex, of at most [`SEARCH`] vertices spread evenly); the best is refined
+//! a few times as the plane that best bisects the sample and the nearest surface points of
+//! its mirror image (pairs farther apart than twice the median are left out). The residual
+//! is the mean distance after refinement.
 
 use crate::{add, closest_on_triangle, cross, dot, norm, scale, sub, KdTree, Real, Vec3};
 
@@ -39,25 +40,50 @@ impl MirrorPlane {
 }
 
 /// Vertices sampled for scoring a plane.
-const SAMPLES: usize = 4000;
+const SAMPLES: usize = 1000;
 /// Refinement rounds of the best candidate.
-const ROUNDS: usize = 8;
+const ROUNDS: usize = 3;
+/// The surface is searched through at most this many of its vertices (evenly spread) and
+/// the triangles around them.
+const SEARCH: usize = 40_000;
 
 /// The best mirror plane of the mesh and its residual (whether that is small enough to
 /// call the mesh symmetric is the caller's choice). `None` for a mesh without area.
 pub fn mirror_plane(positions: &[Vec3], triangles: &[[u32; 3]]) -> Option<MirrorPlane> {
     let (centroid, cov) = area_moments(positions, triangles)?;
-    let tree = KdTree::new(positions);
-    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); positions.len()];
+    let stride = positions.len().div_ceil(SEARCH).max(1);
+    let tree =
+        KdTree::with_subset(positions, (0..positions.len() as u32).step_by(stride).collect());
+    // The triangles around each searched vertex (CSR; vertex v is searched when v % stride
+    // is 0).
+    let slots = positions.len().div_ceil(stride);
+    let mut start = vec![0u32; slots + 1];
+    for t in triangles {
+        for &v in t {
+            if v as usize % stride == 0 {
+                start[v as usize / stride + 1] += 1;
+            }
+        }
+    }
+    for i in 0..slots {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut faces = vec![0u32; start[slots] as usize];
     for (f, t) in triangles.iter().enumerate() {
         for &v in t {
-            faces_of[v as usize].push(f as u32);
+            if v as usize % stride == 0 {
+                let s = &mut fill[v as usize / stride];
+                faces[*s as usize] = f as u32;
+                *s += 1;
+            }
         }
     }
     let distance = |q: Vec3| -> (Real, Vec3) {
         let Some((v, d2)) = tree.nearest(q) else { return (Real::INFINITY, q) };
         let mut best = (d2.sqrt(), positions[v as usize]);
-        for &f in &faces_of[v as usize] {
+        let slot = v as usize / stride;
+        for &f in &faces[start[slot] as usize..start[slot + 1] as usize] {
             let [a, b, c] = triangles[f as usize].map(|i| positions[i as usize]);
             let x = closest_on_triangle(q, a, b, c);
             let d = norm(sub(q, x));

@@ -4,6 +4,9 @@
 use rig_geom::{dist, InsideTester, Real, Vec3};
 use rig_ir::{Contracted, Joint};
 
+/// How many of a region's contracted positions [`Surface::deepest`] looks at.
+const DEEPEST_SAMPLES: usize = 512;
+
 /// The surface a skeleton is embedded in (normalised positions).
 pub(crate) struct Surface<'a> {
     pub orig: &'a [Vec3],
@@ -68,12 +71,19 @@ impl Surface<'_> {
     /// meet (the hips) a region's centroid lies near the surface between them (the crotch);
     /// this is the middle of the junction. `None` when no contracted position is inside.
     pub(crate) fn deepest(&self, ms: &[u32], surface: &rig_geom::KdTree) -> Option<Vec3> {
-        ms.iter()
+        // At most DEEPEST_SAMPLES positions, spread over the region; the inside test (three
+        // ray casts) only for the deepest few, in order, until one is inside.
+        let step = ms.len().div_ceil(DEEPEST_SAMPLES).max(1);
+        let mut depth: Vec<(Real, Vec3)> = ms
+            .iter()
+            .step_by(step)
             .map(|&v| self.cpos[v as usize])
-            .filter(|&q| self.inside.is_none_or(|t| t.contains(q)))
-            .map(|q| (q, surface.nearest(q).map_or(0.0, |x| x.1)))
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|x| x.0)
+            .map(|q| (surface.nearest(q).map_or(0.0, |x| x.1), q))
+            .collect();
+        depth.sort_by(|a, b| {
+            b.0.total_cmp(&a.0).then(a.1.partial_cmp(&b.1).unwrap_or(std::cmp::Ordering::Equal))
+        });
+        depth.into_iter().map(|x| x.1).find(|&q| self.inside.is_none_or(|t| t.contains(q)))
     }
 
     /// A region's volume, estimated as Σ (vertex area × distance to the joint) / 3.

@@ -189,7 +189,10 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     let area = embed::vertex_areas(orig, tris);
     let inside = encloses(&contracted).then(|| InsideTester::new(orig, tris));
     // Small separate pieces (eyes, teeth, a tuft's strands) give no joint of their own.
-    let pieces = rig_geom::small_pieces(orig, tris);
+    let pieces = match g.report.repaired.components {
+        1 => Vec::new(),
+        _ => rig_geom::small_pieces(orig, tris),
+    };
     let mut in_piece = vec![false; n];
     for &v in pieces.iter().flatten() {
         in_piece[v as usize] = true;
@@ -315,7 +318,9 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     // The root, where limbs meet, goes to the middle of the junction (see `deepest`; an
     // open surface has no inside to be deep in).
     if options.root == RootRule::Centre && joints.len() > 1 && surface.inside.is_some() {
-        let tree = rig_geom::KdTree::new(orig);
+        // Depth to within the spacing of at most 20k surface vertices is enough to choose.
+        let step = n.div_ceil(20_000).max(1);
+        let tree = rig_geom::KdTree::with_subset(orig, (0..n as u32).step_by(step).collect());
         if let Some(p) = surface.deepest(&joints[0].vertices, &tree) {
             joints[0].position = g.normalization.to_user(p);
         }
@@ -324,14 +329,40 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         joint.volume = v * scale * scale * scale;
     }
     // A mirror-symmetric body gets a mirror-symmetric skeleton (not with an exact count).
-    let plane = (options.symmetry > 0.0 && options.joints.is_none())
-        .then(|| rig_geom::mirror_plane(orig, tris))
-        .flatten();
+    // On a large mesh contracted through a proxy, the proxy's shape (each of its vertices at
+    // the mean of its cluster) is searched for the plane: the same body, a fraction of the
+    // vertices.
+    let plane =
+        (options.symmetry > 0.0 && options.joints.is_none())
+            .then(|| match &contracted.proxy {
+                Some(px) => {
+                    let mut sum = vec![[0.0; 4]; px.contracted.len()];
+                    for (v, &c) in orig.iter().zip(&px.vertex_of) {
+                        let s = &mut sum[c as usize];
+                        *s = [s[0] + v[0], s[1] + v[1], s[2] + v[2], s[3] + 1.0];
+                    }
+                    let rest: Vec<Vec3> =
+                        sum.iter()
+                            .zip(&px.contracted)
+                            .map(|(s, &q)| {
+                                if s[3] > 0.0 {
+                                    [s[0] / s[3], s[1] / s[3], s[2] / s[3]]
+                                } else {
+                                    q
+                                }
+                            })
+                            .collect();
+                    rig_geom::mirror_plane(&rest, &px.triangles)
+                }
+                None => rig_geom::mirror_plane(orig, tris),
+            })
+            .flatten();
     let mut mirror_pairs = Vec::new();
     let mut central = None;
     let used = plane.filter(|p| p.residual <= options.symmetry);
     if let Some(p) = used {
-        let sym = symmetry::symmetrize(joints, orig, g.normalization, &p, inside.as_ref());
+        let units = proxy.map(|px| px.vertex_of.as_slice());
+        let sym = symmetry::symmetrize(joints, orig, g.normalization, &p, inside.as_ref(), units);
         joints = sym.joints;
         mirror_pairs = sym.pairs;
         // Central means trunk only where the plane has limbs on both sides (a flat figure

@@ -32,6 +32,11 @@ pub const CENTRAL: Real = 0.015;
 /// Two limbs are mirror images of each other when their mean distance, after mirroring,
 /// is at most this (fraction of the diagonal).
 pub const PAIR: Real = 0.03;
+/// A vertex farther than this from the mirror image of a template limb's region cannot
+/// take one of its joints, nor be taken for the mirror of a vertex (normalised units).
+const REACH: Real = 0.03;
+/// A mirror image not looked up yet.
+const UNKNOWN: u32 = u32::MAX - 1;
 
 /// The symmetric tree, its mirrored joint pairs and which joints are central (on the
 /// plane), indexed as the new joints.
@@ -49,8 +54,25 @@ pub(crate) fn symmetrize(
     norm: Normalization,
     plane: &MirrorPlane,
     inside: Option<&InsideTester>,
+    unit_of: Option<&[u32]>,
 ) -> Symmetric {
     let n = joints.len();
+    // Mirror images are looked up per unit — a vertex, or on a large mesh the proxy cluster
+    // it was contracted in — through the unit's first vertex.
+    let (units, rep): (usize, Vec<u32>) = match unit_of {
+        Some(of) => {
+            let count = of.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+            let mut rep = vec![u32::MAX; count];
+            for (v, &c) in of.iter().enumerate() {
+                if rep[c as usize] == u32::MAX {
+                    rep[c as usize] = v as u32;
+                }
+            }
+            (count, rep)
+        }
+        None => (orig.len(), (0..orig.len() as u32).collect()),
+    };
+    let unit = |v: usize| unit_of.map_or(v, |of| of[v] as usize);
     let mut pos: Vec<Vec3> = joints.iter().map(|j| norm.to_normalized(j.position)).collect();
     // Central: the root, a joint whose subtree reaches both sides (the chest, where the
     // arms meet, even when it leans), and a joint near the plane hanging from a central one
@@ -182,8 +204,14 @@ pub(crate) fn symmetrize(
     // 3. Mirror each pair's template onto the other side.
     let mut drop = vec![false; n];
     let mut pairs: Vec<[usize; 2]> = Vec::new();
-    let mut mirror_of: Option<Vec<u32>> = None;
+
     let none: Vec<usize> = Vec::new();
+    let mut joint_of = vec![u32::MAX; orig.len()];
+    for (j, joint) in joints.iter().enumerate() {
+        for &v in &joint.vertices {
+            joint_of[v as usize] = j as u32;
+        }
+    }
     for (a, b) in matched {
         let (t, o) = match b {
             Some(b) if members[b].len() > members[a].len() => (b, Some(a)),
@@ -242,16 +270,31 @@ pub(crate) fn symmetrize(
         // template's region goes to the image of that template joint; one of the replaced
         // limb whose mirror image lies elsewhere goes where that is, if central (else to
         // the image of the template's root).
-        let mirror = mirror_of.get_or_insert_with(|| {
-            let tree = KdTree::new(orig);
-            orig.iter().map(|&q| tree.nearest(plane.reflect(q)).map_or(u32::MAX, |x| x.0)).collect()
-        });
-        let mut joint_of = vec![u32::MAX; orig.len()];
-        for (j, joint) in joints.iter().enumerate() {
-            for &v in &joint.vertices {
-                joint_of[v as usize] = j as u32;
+        // Only vertices near the template's mirror image can take its joints, and their
+        // mirror images' nearest vertices lie near the template.
+        let mut around = rig_geom::Aabb::EMPTY;
+        for &k in lt {
+            for &v in &joints[k].vertices {
+                around.grow(orig[v as usize]);
             }
         }
+        let near_template: Vec<u32> = rep
+            .iter()
+            .copied()
+            .filter(|&v| v != u32::MAX && around.dist2_to(orig[v as usize]) <= REACH * REACH)
+            .collect();
+        let tree = KdTree::with_subset(orig, near_template);
+        let mut mirror_of_unit = vec![UNKNOWN; units];
+        let mut mirror_of_vertex = |v: usize| {
+            let c = unit(v);
+            if mirror_of_unit[c] == UNKNOWN {
+                mirror_of_unit[c] = tree
+                    .nearest(plane.reflect(orig[rep[c] as usize]))
+                    .filter(|&(_, d2)| d2 <= REACH * REACH)
+                    .map_or(u32::MAX, |x| x.0);
+            }
+            mirror_of_unit[c]
+        };
         let o_side = -side[rt];
         let mut in_t = vec![false; joints.len()];
         for &k in lt {
@@ -260,31 +303,39 @@ pub(crate) fn symmetrize(
         for &k in lo {
             drop[k] = true;
         }
-        let mut owner = joint_of.clone();
+        let mut moves: Vec<(usize, u32)> = Vec::new();
         for (v, &q) in orig.iter().enumerate() {
             let now = joint_of[v] as usize;
-            if now == usize::MAX as u32 as usize || mirror[v] == u32::MAX {
+            if now == u32::MAX as usize {
                 continue;
             }
             let replaced = drop[now];
             let on_o_side = (plane.side(q) > 0.0) == (o_side > 0);
-            if !(replaced || (on_o_side && (side[now] == 0 || in_t[now]))) {
+            let near = around.dist2_to(plane.reflect(q)) <= REACH * REACH;
+            if !(replaced || (on_o_side && near && (side[now] == 0 || in_t[now]))) {
                 continue;
             }
-            let u = joint_of[mirror[v] as usize] as usize;
-            if in_t[u] {
-                owner[v] = image[u];
+            let u = match mirror_of_vertex(v) {
+                u32::MAX => usize::MAX,
+                m => joint_of[m as usize] as usize,
+            };
+            if u != usize::MAX && in_t[u] {
+                moves.push((v, image[u]));
             } else if replaced {
-                owner[v] = if side[u] == 0 { u as u32 } else { image[rt] };
+                moves.push((v, if u != usize::MAX && side[u] == 0 { u as u32 } else { image[rt] }));
             }
         }
-        for joint in joints.iter_mut() {
-            joint.vertices.clear();
+        for (v, to) in moves {
+            joint_of[v] = to;
         }
-        for (v, &j) in owner.iter().enumerate() {
-            if j != u32::MAX {
-                joints[j as usize].vertices.push(v as u32);
-            }
+    }
+    // The regions, from every vertex's final joint.
+    for joint in joints.iter_mut() {
+        joint.vertices.clear();
+    }
+    for (v, &j) in joint_of.iter().enumerate() {
+        if j != u32::MAX {
+            joints[j as usize].vertices.push(v as u32);
         }
     }
     for (j, p) in joints.iter_mut().zip(&pos) {

@@ -83,13 +83,7 @@ pub(crate) fn map_back(original: &[Vec3], rest: &[Vec3], moved: &[Vec3]) -> Vec<
     let mut out = Vec::with_capacity(original.len());
     let mut near: Vec<(u32, Real)> = Vec::with_capacity(4);
     for &p in original {
-        near.clear();
-        // The four nearest proxy vertices, by repeated filtered queries (k is tiny).
-        for _ in 0..4.min(rest.len()) {
-            if let Some(hit) = tree.nearest_filtered(p, |j| near.iter().all(|&(k, _)| k != j)) {
-                near.push(hit);
-            }
-        }
+        tree.k_nearest(p, 4, &mut near);
         let mut w_sum = 0.0;
         let mut d = [0.0; 3];
         for &(j, d2) in &near {

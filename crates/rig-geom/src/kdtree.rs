@@ -139,6 +139,41 @@ impl<'a> KdTree<'a> {
         self.nearest_rec(second, q, accept, best, bound);
     }
 
+    /// The `k` nearest points to `q` as `(index, d2)`, nearest first (ties by index), into
+    /// `out` (cleared first); fewer when the tree holds fewer.
+    pub fn k_nearest(&self, q: Vec3, k: usize, out: &mut Vec<(u32, Real)>) {
+        out.clear();
+        if !self.nodes.is_empty() && k > 0 {
+            self.k_rec(0, q, k, out);
+        }
+    }
+
+    fn k_rec(&self, node: usize, q: Vec3, k: usize, out: &mut Vec<(u32, Real)>) {
+        let n = &self.nodes[node];
+        let worse = |a: (u32, Real), b: (u32, Real)| a.1 > b.1 || (a.1 == b.1 && a.0 > b.0);
+        if out.len() == k && n.bbox.dist2_to(q) > out[k - 1].1 {
+            return;
+        }
+        if n.left == 0 {
+            for &i in &self.order[n.start as usize..n.end as usize] {
+                let c = (i, crate::dist2(self.points[i as usize], q));
+                if out.len() == k && !worse(out[k - 1], c) {
+                    continue;
+                }
+                // Insertion into the short sorted list.
+                let at = out.iter().position(|&x| worse(x, c)).unwrap_or(out.len());
+                out.insert(at, c);
+                out.truncate(k);
+            }
+            return;
+        }
+        let (l, r) = (n.left as usize, n.left as usize + 1);
+        let (dl, dr) = (self.nodes[l].bbox.dist2_to(q), self.nodes[r].bbox.dist2_to(q));
+        let (first, second) = if dl <= dr { (l, r) } else { (r, l) };
+        self.k_rec(first, q, k, out);
+        self.k_rec(second, q, k, out);
+    }
+
     /// Calls `visit(index, d2)` for every point within distance `r` of `q` (inclusive).
     pub fn within_radius(&self, q: Vec3, r: Real, mut visit: impl FnMut(u32, Real)) {
         if !self.nodes.is_empty() {
@@ -204,6 +239,20 @@ mod tests {
         assert_eq!(i % 2, 1);
         assert_eq!(tree.nearest(q).unwrap(), (10, 0.0));
         assert!(tree.nearest_within(q, 1e-30, |i| i != 10).is_none());
+    }
+
+    #[test]
+    fn k_nearest_matches_brute_force() {
+        let pts = lcg_points(500, 7);
+        let tree = KdTree::new(&pts);
+        let mut got = Vec::new();
+        for q in lcg_points(50, 99) {
+            tree.k_nearest(q, 4, &mut got);
+            let mut all: Vec<(u32, Real)> =
+                pts.iter().enumerate().map(|(i, &p)| (i as u32, crate::dist2(p, q))).collect();
+            all.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            assert_eq!(got, all[..4].to_vec());
+        }
     }
 
     #[test]

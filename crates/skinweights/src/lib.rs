@@ -424,7 +424,7 @@ fn compute(
     let (near, mut heat_report) = match options.method {
         SkinMethod::Geodesic => (geodesic(skeleton, regions, options, kept)?, None),
         SkinMethod::Heat => {
-            let (near, report) = heat_weights(skeleton, &bones, options, kept)?;
+            let (near, report) = heat_weights(skeleton, &bones, options, kept, regions.is_none())?;
             (near, Some(report))
         }
     };
@@ -601,11 +601,13 @@ fn heat_weights(
     bones: &pieces::Bones,
     options: &Options,
     kept: usize,
+    from_file: bool,
 ) -> Result<(Nearest, HeatReport), Error> {
     let g = &skeleton.contracted.graph;
     let joints = skeleton.joints.len();
     let threads = threads_for(options);
-    if !any_bone_inside(&g.welded.positions, &g.welded.triangles, bones) {
+    // A skeleton from `skeletonize` is inside by construction; a file's may not be.
+    if from_file && !any_bone_inside(&g.welded.positions, &g.welded.triangles, bones) {
         return Err(Error::BonesOutside);
     }
     if let Some(proxy) = &skeleton.contracted.proxy {
@@ -685,12 +687,7 @@ fn interpolate(welded: &[Vec3], rest: &[Vec3], top: &Nearest, kept: usize) -> Ne
     let mut near: Vec<(u32, Real)> = Vec::with_capacity(4);
     let mut acc: Vec<(u32, Real)> = Vec::with_capacity(4 * kept);
     for (i, &p) in welded.iter().enumerate() {
-        near.clear();
-        for _ in 0..4.min(rest.len()) {
-            if let Some(hit) = tree.nearest_filtered(p, |j| near.iter().all(|&(k, _)| k != j)) {
-                near.push(hit);
-            }
-        }
+        tree.k_nearest(p, 4, &mut near);
         acc.clear();
         let mut w_sum = 0.0;
         for &(q, d2) in &near {

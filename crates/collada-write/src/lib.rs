@@ -364,12 +364,16 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
         "comments",
         &[],
         &format!(
-            "rigged from {} ({}): {} joints, up to {} influences per vertex, distance to {}",
+            "rigged from {} ({}): {} joints, up to {} influences per vertex, {}",
             src.name,
             src.format,
             joints.len(),
             rig.params.max_influences,
-            rig.params.distance_to.name()
+            match rig.params.method {
+                rig_ir::SkinMethod::Heat => "bone heat".to_string(),
+                rig_ir::SkinMethod::Geodesic =>
+                    format!("geodesic distance to {}", rig.params.distance_to.name()),
+            }
         ),
     )?;
     w.close()?;

@@ -287,6 +287,8 @@ pub struct SkeletonReport {
     pub tips_split: u64,
     /// Joints added to split long trunk bones (spine, neck, tail).
     pub trunk_joints_added: u64,
+    /// Joints added where a limb leaves the body (hip and shoulder sockets).
+    pub socket_joints_added: u64,
     /// Small separate pieces of the mesh (eyes, teeth, buckles), which get no joint of
     /// their own, and the curve nodes that stood for them.
     pub small_pieces: Vec<SmallPiece>,

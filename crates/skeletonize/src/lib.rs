@@ -67,6 +67,9 @@ pub struct Options {
     /// most this fraction of the diagonal (0: never). The posed horse_v1987 has 0.034;
     /// smpl_man 0.0012, decimated_knight 0.0027, the elephant and test_animation 0.0002.
     pub symmetry: Real,
+    /// Give every limb a joint where it leaves the body (hip and shoulder sockets, the
+    /// knuckles of fingers that leave a palm): see `subdivide::attach_limbs`.
+    pub sockets: bool,
     /// Split a trunk bone (spine, neck, tail: on the mirror plane, or thick) longer than
     /// this × the skeleton's span (its longest leaf-to-leaf path) into equal parts; 0: never.
     pub spine_segment: Real,
@@ -113,6 +116,7 @@ impl Default for Options {
             up_axis: 1,
             symmetry: 0.005,
             spine_segment: 0.06,
+            sockets: true,
             short_edge_ratio: 0.25,
             w_shape: 1.0,
             w_sampling: 0.3,
@@ -328,6 +332,29 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     for (joint, v) in joints.iter_mut().zip(&vols) {
         joint.volume = v * scale * scale * scale;
     }
+    // Limbs get a joint where they leave the body (hips, shoulders).
+    let mut sockets = 0;
+    if options.sockets
+        && options.joints.is_none()
+        && !options.keep_curve_skeleton
+        && surface.inside.is_some()
+    {
+        let step = n.div_ceil(20_000).max(1);
+        let tree = rig_geom::KdTree::with_subset(orig, (0..n as u32).step_by(step).collect());
+        let depth = |q: Vec3| tree.nearest(q).map_or(0.0, |x| x.1.sqrt());
+        // The centre of the limb's cross-section: its surface ring's centroid (inside).
+        let medial = |vs: &[u32]| (!vs.is_empty()).then(|| surface.place(vs).0);
+        let place = |vs: &[u32]| surface.place(vs).0;
+        let everywhere = |_: Vec3| true;
+        let body = subdivide::Body {
+            orig,
+            norm: g.normalization,
+            up: options.up_axis,
+            place: &place,
+            inside: &everywhere,
+        };
+        (joints, _, sockets) = subdivide::attach_limbs(joints, &body, &depth, &medial);
+    }
     // A mirror-symmetric body gets a mirror-symmetric skeleton (not with an exact count).
     // On a large mesh contracted through a proxy, the proxy's shape (each of its vertices at
     // the mean of its cluster) is searched for the plane: the same body, a fraction of the
@@ -450,6 +477,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         moved_inside,
         tips_split,
         trunk_joints_added: subdivided,
+        socket_joints_added: sockets,
         small_pieces: pieces
             .iter()
             .map(|piece| rig_ir::SmallPiece {

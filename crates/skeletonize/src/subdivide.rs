@@ -267,6 +267,89 @@ pub(crate) fn subdivide(
     (joints, new_index, added)
 }
 
+/// A limb's first bone from where it branches off the body (the root for legs, the chest
+/// for arms) starts at the body's centre: the joint there drives the top of the limb too,
+/// so a thigh cannot turn without the hips. Where such a bone is longer than
+/// [`SOCKET_REACH`] times the body's depth at its joint (its distance to the surface), a
+/// joint is put into the limb one depth out from the body's centre — at the centre of the
+/// limb's cross-section there (the centre of the parent's vertices that lie along this
+/// bone about that far out), the hip or shoulder socket —
+/// and takes the parent's vertices along the bone beyond it. The chain that goes on in
+/// line with the body (the spine at the root, the neck at the chest) is not a limb.
+/// Returns the joints (breadth first), each old joint's new index, and how many were added.
+pub(crate) fn attach_limbs(
+    joints: Vec<Joint>,
+    body: &Body<'_>,
+    depth: &dyn Fn(Vec3) -> Real,
+    medial: &dyn Fn(&[u32]) -> Option<Vec3>,
+) -> (Vec<Joint>, Vec<u32>, u64) {
+    let n = joints.len();
+    let Body { orig, norm, .. } = *body;
+    let children = rig_ir::children_of(&joints);
+    let at: Vec<Vec3> = joints.iter().map(|j| norm.to_normalized(j.position)).collect();
+    let positions: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
+    let parents: Vec<Option<u32>> = joints.iter().map(|j| j.parent).collect();
+    // The chain's own direction, as the bind frames see it.
+    let frames = rig_geom::bone_frames(&positions, &parents, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
+    let mut joints = joints;
+    let mut added = 0;
+    for p in 0..n {
+        if children[p].len() < 2 {
+            continue;
+        }
+        let y = [frames[p][0][1], frames[p][1][1], frames[p][2][1]];
+        let main = children[p].iter().copied().max_by(|&a, &b| {
+            let d = |c: usize| dot(sub(at[c], at[p]), y) / dist(at[c], at[p]).max(1e-300);
+            d(a).total_cmp(&d(b)).then(b.cmp(&a))
+        });
+        let r = depth(at[p]);
+        let bones: Vec<usize> = children[p].clone();
+        for &c in &bones {
+            let len = dist(at[p], at[c]);
+            if Some(c) == main || !(r > 0.0 && len > SOCKET_REACH * r) {
+                continue;
+            }
+            let t0 = r / len;
+            let ab = sub(at[c], at[p]);
+            let l2 = dot(ab, ab);
+            let t = |q: Vec3| dot(sub(q, at[p]), ab) / l2;
+            let this = |q: Vec3| {
+                let d = dist(q, closest_on_segment(q, at[p], at[c]));
+                bones.iter().all(|&o| o == c || d <= dist(q, closest_on_segment(q, at[p], at[o])))
+            };
+            let along: Vec<u32> =
+                joints[p].vertices.iter().copied().filter(|&v| this(orig[v as usize])).collect();
+            let slab: Vec<u32> = along
+                .iter()
+                .copied()
+                .filter(|&v| (0.5 * t0..=1.5 * t0).contains(&t(orig[v as usize])))
+                .collect();
+            let socket = medial(&slab).unwrap_or_else(|| add(at[p], scale(ab, t0)));
+            let mut beyond: Vec<u32> =
+                along.iter().copied().filter(|&v| t(orig[v as usize]) >= t0).collect();
+            beyond.sort_unstable();
+            joints[p].vertices.retain(|v| beyond.binary_search(v).is_err());
+            let k = joints.len();
+            joints.push(Joint {
+                name: String::new(),
+                position: norm.to_user(socket),
+                parent: Some(p as u32),
+                vertices: beyond,
+                volume: 0.0,
+            });
+            joints[c].parent = Some(k as u32);
+            added += 1;
+        }
+    }
+    let drop = vec![false; joints.len()];
+    let (joints, mut new_index) = renumber(joints, &drop);
+    new_index.truncate(n);
+    (joints, new_index, added)
+}
+
+/// See [`attach_limbs`].
+pub const SOCKET_REACH: Real = 2.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -238,3 +238,47 @@ fn humanoids_have_a_spine_and_a_neck() {
         assert!(neck >= 1, "{name}: no neck: {names:?}");
     }
 }
+
+/// A leg turns at the hip, not at the body's centre: every chain from the root down to a
+/// foot has its first joint in the top third of the leg (the hip socket), so that the
+/// root's bone into it is short and a thigh can turn on its own.
+#[test]
+fn legs_have_a_joint_at_the_hip() {
+    if test_data::shared_data().is_none() {
+        return;
+    }
+    for name in ["smpl_man.obj", "smplx_neutral.obj", "decimated_knight.off", "test_animation.off"]
+    {
+        let s = skeleton_of(&dev_mesh(name).unwrap(), &Options::default());
+        let children = rig_ir::children_of(&s.joints);
+        let y = |k: usize| s.joints[k].position[1];
+        let lowest = |mut k: usize| {
+            let mut low = y(k);
+            let mut stack = vec![k];
+            while let Some(x) = stack.pop() {
+                low = low.min(y(x));
+                stack.extend(children[x].iter().copied());
+                k = x;
+            }
+            let _ = k;
+            low
+        };
+        let foot = (0..s.joints.len()).map(y).fold(Real::INFINITY, Real::min);
+        let hips = y(0);
+        let legs: Vec<usize> = children[0]
+            .iter()
+            .copied()
+            .filter(|&c| lowest(c) <= foot + 0.05 * (hips - foot))
+            .collect();
+        assert_eq!(legs.len(), 2, "{name}: {} legs from the root", legs.len());
+        for c in legs {
+            let at = (hips - y(c)) / (hips - foot);
+            eprintln!("{name:<22} {}: {at:.2} of the way down the leg", s.joints[c].name);
+            assert!(
+                at <= 1.0 / 3.0,
+                "{name}: the leg's first joint {} is {at:.2} down",
+                s.joints[c].name
+            );
+        }
+    }
+}

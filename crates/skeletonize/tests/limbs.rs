@@ -292,8 +292,13 @@ fn a_leaf_region_with_two_separate_tips_is_split() {
     let source = mesh_io::load_path(&data.join("meshes/koala_100k.obj"), None).unwrap();
     let graph = mesh_graph::run(source, &Default::default()).unwrap();
     let contracted = contract::run(graph, &Default::default()).unwrap();
-    // The tip split alone: no symmetry, no trunk joints, which would change both.
-    let on = skeletonize::Options { symmetry: 0.0, spine_segment: 0.0, ..Default::default() };
+    // The tip split alone: no symmetry, no trunk or socket joints, which would change both.
+    let on = skeletonize::Options {
+        symmetry: 0.0,
+        spine_segment: 0.0,
+        sockets: false,
+        ..Default::default()
+    };
     let off = skeletonize::Options { tip_persistence: 0.0, ..on.clone() };
     let plain = skeletonize::run(contracted.clone(), &off).unwrap();
     let s = skeletonize::run(contracted, &on).unwrap();

@@ -51,6 +51,10 @@ struct Cli {
     /// span into equal parts. 0: never.
     #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().spine_segment)]
     spine_segment: f64,
+    /// No joint where a limb leaves the body (by default, hips and shoulders get one when
+    /// the limb's first bone starts deep in the body).
+    #[arg(long)]
+    no_sockets: bool,
     /// Merge contracted edges shorter than this × their median length first.
     #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().short_edge_ratio)]
     short_edge_ratio: f64,
@@ -111,6 +115,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         up_axis: cli.up_axis as usize,
         symmetry: if cli.no_symmetry { 0.0 } else { cli.symmetry },
         spine_segment: cli.spine_segment,
+        sockets: !cli.no_sockets,
         short_edge_ratio: cli.short_edge_ratio,
         w_shape: cli.w_shape,
         w_sampling: cli.w_sampling,
@@ -126,7 +131,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;
     log.info(format_args!(
-        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away, {} moved inside the surface, {} added at separate tips), {} loop edges cut, {} joints added in the trunk",
+        "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away, {} moved inside the surface, {} added at separate tips), {} loop edges cut, {} joints added in the trunk, {} at limb sockets",
         r.short_edge_merges,
         r.half_edge_collapses,
         r.curve_nodes,
@@ -134,7 +139,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
         r.moved_inside,
         r.tips_split,
         r.loops_cut.len(),
-        r.trunk_joints_added
+        r.trunk_joints_added,
+        r.socket_joints_added
     ));
     if let Some(m) = &r.mirror {
         log.info(format_args!(

@@ -4,14 +4,20 @@
 //! that bone was also the nearest visible one for a few vertices across a gap, or where it
 //! re-enters a vertex's strongest few. A joint whose weight above [`THRESHOLD`] forms more
 //! than one connected patch within one part of the mesh (mesh edges only) keeps the patch
-//! with the most weight; the others lose that joint and their vertices are normalised
-//! again (a vertex that would lose every joint keeps its weights).
+//! with the most weight and every patch of at least [`MINOR`] of it; the smaller ones lose
+//! that joint and their vertices are normalised again (a vertex that would lose every
+//! joint keeps its weights).
 
 use rig_geom::Real;
 use rig_ir::Influence;
 
 /// Weights above this make up a joint's patch (the scorer's island threshold).
 pub const THRESHOLD: Real = 0.02;
+/// A second patch is removed when it holds less than this fraction of the weight of the
+/// joint's main patch in that part; comparable patches are both the joint's (removing
+/// patches of up to 0.7 of the main one made the webxr hand's ground-truth score worse,
+/// avg_l1 0.250 → 0.297; up to 0.5 changed nothing there).
+pub const MINOR: Real = 0.5;
 
 /// Removes secondary patches in place; returns how many influences were removed.
 pub(crate) fn remove_islands(
@@ -81,7 +87,7 @@ pub(crate) fn remove_islands(
         if influences[e].weight > THRESHOLD {
             let r = find(&mut parent, e as u32);
             let key = (influences[e].joint, part[vertex_of[e] as usize]);
-            drop[e] = best.get(&key).is_some_and(|b| b.1 != r);
+            drop[e] = best.get(&key).is_some_and(|b| b.1 != r && mass[r as usize] < MINOR * b.0);
         }
     }
     let mut out = Vec::with_capacity(m);
@@ -110,13 +116,14 @@ mod tests {
 
     #[test]
     fn a_second_patch_of_a_joint_is_removed_and_weights_renormalised() {
-        // A path 0-1-2-3-4; joint 7 has weight at 0 and at 4 (two patches), more at 0.
+        // A path 0-1-2-3-4; joint 7 has weight at 0 and at 3-4 (two patches), less than
+        // half as much at 3-4.
         let lists: Vec<Vec<(u32, Real)>> = vec![
             vec![(7, 0.8), (1, 0.2)],
             vec![(1, 1.0)],
             vec![(1, 1.0)],
             vec![(1, 0.9), (7, 0.1)],
-            vec![(1, 0.7), (7, 0.3)],
+            vec![(1, 0.75), (7, 0.25)],
         ];
         let mut offsets = vec![0u32];
         let mut influences = Vec::new();
@@ -130,6 +137,18 @@ mod tests {
         assert_eq!(removed, 2);
         assert_eq!(offsets, [0, 2, 3, 4, 5, 6]);
         assert!(influences[4..].iter().all(|x| x.joint == 1 && x.weight == 1.0));
+        // A second patch as heavy as half the first stays: both are the joint's.
+        let mut even: Vec<Influence> = lists
+            .iter()
+            .flatten()
+            .map(|&(joint, weight)| Influence {
+                joint,
+                weight: if joint == 7 { 0.8 } else { weight },
+            })
+            .collect();
+        let (_, removed) =
+            remove_islands(&[0, 2, 3, 4, 6, 8], &mut even, edges.into_iter(), &[0; 5]);
+        assert_eq!(removed, 0);
         // In another part of the mesh the second patch would stay.
         let mut influences2 = Vec::new();
         let mut offsets2 = vec![0u32];

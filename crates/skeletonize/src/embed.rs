@@ -1,11 +1,17 @@
 //! Embedding: where a joint sits in its region, the region's volume, the limb's
 //! thickness, and Au et al.'s boundary-ring refinement (`--ring-embedding`).
 
-use rig_geom::{dist, InsideTester, Real, Vec3};
+use rig_geom::{add, dist, scale, sub, InsideTester, Real, Vec3};
 use rig_ir::{Contracted, Joint};
 
 /// How many of a region's contracted positions [`Surface::deepest`] looks at.
 const DEEPEST_SAMPLES: usize = 512;
+/// A junction's middle is at most this many times its depth from the joint; a deeper
+/// point farther away must not make the joint's bones leave the surface more.
+const DEEPEST_REACH: Real = 1.5;
+/// Points per bone (ends excluded, plus one) at which [`Surface::deepest`] tests that a
+/// bone stays inside.
+const BONE_SAMPLES: usize = 8;
 
 /// The surface a skeleton is embedded in (normalised positions).
 pub(crate) struct Surface<'a> {
@@ -67,12 +73,23 @@ impl Surface<'_> {
     }
 
     /// The deepest point of a region: of its vertices' contracted (near-medial) positions
-    /// inside the surface, the one farthest from the nearest surface vertex. Where limbs
-    /// meet (the hips) a region's centroid lies near the surface between them (the crotch);
-    /// this is the middle of the junction. `None` when no contracted position is inside.
-    pub(crate) fn deepest(&self, ms: &[u32], surface: &rig_geom::KdTree) -> Option<Vec3> {
-        // At most DEEPEST_SAMPLES positions, spread over the region; the inside test (three
-        // ray casts) only for the deepest few, in order, until one is inside.
+    /// inside the surface, the one farthest from the nearest surface vertex that lies within
+    /// [`DEEPEST_REACH`] × that depth of `from` (where the joint is now) or whose bones to
+    /// `ends` (its tree neighbours) leave the surface no more than they do from `from`.
+    /// Where limbs meet (the hips) a region's centroid lies near the surface between them
+    /// (the crotch); this is the middle of the junction. A region that spans an arc of a
+    /// ring (bob's body, genus 1) can be deepest far along the arc, on the other side of
+    /// the hole from a neighbour: its bone would cross the hole. `None` when no contracted
+    /// position qualifies.
+    pub(crate) fn deepest(
+        &self,
+        ms: &[u32],
+        from: Vec3,
+        ends: &[Vec3],
+        surface: &rig_geom::KdTree,
+    ) -> Option<Vec3> {
+        // At most DEEPEST_SAMPLES positions, spread over the region; the inside tests (three
+        // ray casts each) only for the deepest few, in order, until one passes.
         let step = ms.len().div_ceil(DEEPEST_SAMPLES).max(1);
         let mut depth: Vec<(Real, Vec3)> = ms
             .iter()
@@ -83,7 +100,21 @@ impl Surface<'_> {
         depth.sort_by(|a, b| {
             b.0.total_cmp(&a.0).then(a.1.partial_cmp(&b.1).unwrap_or(std::cmp::Ordering::Equal))
         });
-        depth.into_iter().map(|x| x.1).find(|&q| self.inside.is_none_or(|t| t.contains(q)))
+        let Some(inside) = self.inside else {
+            return depth.first().map(|x| x.1);
+        };
+        // How many of the bones' sample points are outside.
+        let outside = |q: Vec3| {
+            let at = |e: Vec3, i: usize| add(q, scale(sub(e, q), i as Real / BONE_SAMPLES as Real));
+            ends.iter()
+                .map(|&e| (1..BONE_SAMPLES).filter(|&i| !inside.contains(at(e, i))).count())
+                .sum::<usize>()
+        };
+        let now = outside(from);
+        depth.into_iter().find_map(|(d2, q)| {
+            let near = dist(q, from) <= DEEPEST_REACH * d2.sqrt();
+            (inside.contains(q) && (near || outside(q) <= now)).then_some(q)
+        })
     }
 
     /// A region's volume, estimated as Σ (vertex area × distance to the joint) / 3.
@@ -119,9 +150,9 @@ pub(crate) fn refine_embedding(
         }
         let (pa, pb) = (orig[e.a as usize], orig[e.b as usize]);
         let len = dist(pa, pb);
-        let mid = rig_geom::scale(rig_geom::add(pa, pb), 0.5 * len);
+        let mid = scale(add(pa, pb), 0.5 * len);
         let r = rings.entry((a.min(b), a.max(b))).or_insert(([0.0; 3], 0.0));
-        r.0 = rig_geom::add(r.0, mid);
+        r.0 = add(r.0, mid);
         r.1 += len;
     }
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); joints.len()];
@@ -141,7 +172,7 @@ pub(crate) fn refine_embedding(
             if let Some(&(m, len)) = rings.get(&key) {
                 if len > 0.0 {
                     // Each ring counts by its length: its centre is m / len.
-                    sum = rig_geom::add(sum, m);
+                    sum = add(sum, m);
                     weight += len;
                 }
             }
@@ -149,7 +180,7 @@ pub(crate) fn refine_embedding(
         if weight == 0.0 {
             continue;
         }
-        let p = rig_geom::scale(sum, 1.0 / weight);
+        let p = scale(sum, 1.0 / weight);
         if inside.is_none_or(|t| t.contains(p)) {
             joint.position = g.normalization.to_user(p);
         }

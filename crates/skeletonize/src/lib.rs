@@ -325,7 +325,13 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         // Depth to within the spacing of at most 20k surface vertices is enough to choose.
         let step = n.div_ceil(20_000).max(1);
         let tree = rig_geom::KdTree::with_subset(orig, (0..n as u32).step_by(step).collect());
-        if let Some(p) = surface.deepest(&joints[0].vertices, &tree) {
+        let ends: Vec<Vec3> = joints
+            .iter()
+            .filter(|j| j.parent == Some(0))
+            .map(|j| g.normalization.to_normalized(j.position))
+            .collect();
+        let from = g.normalization.to_normalized(joints[0].position);
+        if let Some(p) = surface.deepest(&joints[0].vertices, from, &ends, &tree) {
             joints[0].position = g.normalization.to_user(p);
         }
     }

@@ -282,3 +282,33 @@ fn legs_have_a_joint_at_the_hip() {
         }
     }
 }
+
+/// On a ring-shaped body (bob, genus 1: the root's region is an arc of the ring) the bones
+/// stay inside: none crosses the hole. (Before, the root went to the deepest point of its
+/// arc, on the far side of the hole from one child, and that bone ran across the hole.)
+#[test]
+fn bones_do_not_cross_a_hole() {
+    if test_data::shared_data().is_none() {
+        return;
+    }
+    let path = dev_mesh("bob_small.ply").expect("bob_small.ply is not in the dev set");
+    let s = skeleton_of(&path, &Options::default());
+    let g = &s.contracted.graph;
+    let inside = InsideTester::new(&g.welded.positions, &g.welded.triangles);
+    let at = |k: usize| g.normalization.to_normalized(s.joints[k].position);
+    for (k, joint) in s.joints.iter().enumerate() {
+        let Some(p) = joint.parent else { continue };
+        let (a, b) = (at(p as usize), at(k));
+        let out = (1..8)
+            .map(|i| rig_geom::add(a, rig_geom::scale(rig_geom::sub(b, a), i as Real / 8.0)))
+            .filter(|&q| !inside.contains(q))
+            .count();
+        let parent = &s.joints[p as usize].name;
+        eprintln!("bob: bone {parent} → {}: {out} of 7 points outside", joint.name);
+        assert!(
+            out <= 1,
+            "bob: the bone {parent} → {} leaves the body ({out} of 7 points)",
+            joint.name
+        );
+    }
+}

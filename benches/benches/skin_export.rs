@@ -1,5 +1,5 @@
 //! Criterion benches of stage 4 (`skinweights`: bone heat, and geodesic weights in both
-//! distance modes) and stage 5 (`collada-write`, into memory) on the cat fixture and, when
+//! distance modes) and stage 5 (`collada-write` and `gltf-write`'s `.glb`, into memory) on the cat fixture and, when
 //! `../shared/data` is present, koala_100k with a 30-joint skeleton (the reference case).
 
 use std::path::Path;
@@ -45,7 +45,7 @@ fn bench(c: &mut Criterion) {
         rigs.push((label, skinweights::run(s, &Default::default()).unwrap()));
     }
     skin.finish();
-    let mut write = c.benchmark_group("collada-write");
+    let mut write = c.benchmark_group("writers");
     write.sample_size(10);
     for (label, rig) in &rigs {
         write.bench_function(BenchmarkId::new("1.5.0", label), |b| {
@@ -54,6 +54,9 @@ fn bench(c: &mut Criterion) {
                 collada_write::write_document(rig, &Default::default(), &mut out).unwrap();
                 out.len()
             })
+        });
+        write.bench_function(BenchmarkId::new("glb", label), |b| {
+            b.iter(|| gltf_write::build(rig, &Default::default()).unwrap().glb().unwrap().len())
         });
     }
     write.finish();

@@ -20,7 +20,9 @@ pub fn run(args: &[String]) -> Result<(), String> {
         )?;
     }
     let stages = existing_stages();
-    let bin = build_release(&stages)?;
+    let mut packages = stages.clone();
+    packages.push("gltf-write");
+    let bin = build_release(&packages)?;
     let data = std::env::var_os("MESHRIG_DATA")
         .map_or_else(|| root().join("../shared/data"), PathBuf::from);
     let mut meshes: Vec<PathBuf> = ["bob_small.ply", "spot_triangulated.obj", "cat_lowres.obj"]
@@ -49,6 +51,15 @@ pub fn run(args: &[String]) -> Result<(), String> {
             let name = mesh.file_name().unwrap().to_string_lossy();
             let peak = peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"));
             println!("| {name} | {stage} | {secs:.2} | {peak} | {size:.1} |");
+            if *stage == "skinweights" {
+                // The other writer, on the same rig.
+                let glb = tmp.join("gltf-write.glb");
+                let (secs, peak) = time_stage(&bin.join("gltf-write"), &out, &glb)?;
+                let size =
+                    std::fs::metadata(&glb).map(|m| m.len()).unwrap_or(0) as f64 / (1 << 20) as f64;
+                let peak = peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"));
+                println!("| {name} | gltf-write | {secs:.2} | {peak} | {size:.1} |");
+            }
             input = out;
         }
     }

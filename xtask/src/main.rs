@@ -23,7 +23,8 @@ const USAGE: &str = "usage: cargo xtask <task>
 
 tasks:
   pipeline [MESH] [-o OUT] [--keep DIR]   rig MESH (default: fixtures/cat_lowres.obj)
-                                          into OUT (default: out/<mesh>.dae); --keep
+                                          into OUT (default: out/<mesh>.dae; a .glb or
+                                          .gltf OUT is written by gltf-write); --keep
                                           keeps every frame and a picture of each
     [--joints N] [--skeleton FILE] [--method heat|geodesic] [--heat-strength C]
     [--distance-to joints|bones]

@@ -1,5 +1,8 @@
 //! `cargo xtask pipeline`: every existing stage, in order, on one mesh.
 //!
+//! The writer follows OUT's extension: `.glb`/`.gltf` → `gltf-write`, anything else →
+//! `collada-write`.
+//!
 //! Without `--keep` the stages are connected by OS pipes, exactly as a user's shell would;
 //! with `--keep DIR` each stage writes its frame into DIR, with a picture of it
 //! (`rig-inspect --png`), and the next one reads it.
@@ -23,16 +26,16 @@ fn extra_for<'a>(extra: &'a [(&'static str, String)], stage: &str) -> Vec<&'a st
 }
 
 /// Pipeline options handed on to a stage: (our flag, stage, its flag, what the value is —
-/// `None` for a switch).
+/// `None` for a switch). `writer` stands for whichever writer runs last.
 const FORWARDED: [(&str, &str, &str, Option<&str>); 8] = [
     ("--joints", "skeletonize", "--joints", Some("a joint count")),
     ("--skeleton", "skinweights", "--skeleton", Some("a skeleton file")),
     ("--method", "skinweights", "--method", Some("heat or geodesic")),
     ("--heat-strength", "skinweights", "--heat-strength", Some("a number")),
     ("--distance-to", "skinweights", "--distance-to", Some("joints or bones")),
-    ("--demo-animation", "collada-write", "--demo-animation", None),
+    ("--demo-animation", "writer", "--demo-animation", None),
     ("--collada-version", "collada-write", "--version", Some("a COLLADA version")),
-    ("--up-axis", "collada-write", "--up-axis", Some("x, y or z")),
+    ("--up-axis", "writer", "--up-axis", Some("x, y or z")),
 ];
 
 fn parse(args: &[String]) -> Result<Args, String> {
@@ -70,6 +73,7 @@ fn extension(stage: &str) -> &'static str {
         "skeletonize" => "skeleton",
         "skinweights" => "rig",
         "collada-write" => "dae",
+        "gltf-write" => "glb",
         _ => "bin",
     }
 }
@@ -85,7 +89,29 @@ pub fn run(args: &[String]) -> Result<(), String> {
     if !a.mesh.is_file() {
         return Err(format!("{}: no such file", a.mesh.display()));
     }
-    let stages = existing_stages();
+    let glb = a
+        .out
+        .as_deref()
+        .and_then(|o| o.extension())
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+    let writer = if glb { "gltf-write" } else { "collada-write" };
+    let mut stages = existing_stages();
+    if glb {
+        if a.extra.iter().any(|(s, _)| *s == "collada-write") {
+            return Err("--collada-version is for .dae output".into());
+        }
+        for s in &mut stages {
+            if *s == "collada-write" {
+                *s = "gltf-write";
+            }
+        }
+    }
+    let extra: Vec<(&'static str, String)> = a
+        .extra
+        .iter()
+        .map(|(s, v)| (if *s == "writer" { writer } else { *s }, v.clone()))
+        .collect();
     let mut packages = stages.clone();
     packages.push("rig-inspect");
     let bin = build_release(&packages)?;
@@ -100,11 +126,11 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     eprintln!("xtask: {} on {}", stages.join(" | "), a.mesh.display());
     match &a.keep {
-        Some(dir) => run_kept(&bin, &stages, &a.mesh, &out, dir, &stem, &a.extra)?,
-        None => run_piped(&bin, &stages, &a.mesh, &out, &a.extra)?,
+        Some(dir) => run_kept(&bin, &stages, &a.mesh, &out, dir, &stem, &extra)?,
+        None => run_piped(&bin, &stages, &a.mesh, &out, &extra)?,
     }
     eprintln!("xtask: wrote {}", out.display());
-    if last != "collada-write" {
+    if last != writer {
         run_ok(Command::new(bin.join("rig-inspect")).arg(&out), "rig-inspect on the result")?;
     }
     Ok(())
@@ -122,7 +148,14 @@ fn run_kept(
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut input = mesh.to_path_buf();
     for (i, stage) in stages.iter().enumerate() {
-        let target = dir.join(format!("{stem}.{}", extension(stage)));
+        let last = i + 1 == stages.len();
+        let writer = last && stage.ends_with("-write");
+        // A writer writes OUT itself (a .gltf brings its .bin along).
+        let target = if writer {
+            out.to_path_buf()
+        } else {
+            dir.join(format!("{stem}.{}", extension(stage)))
+        };
         run_ok(
             Command::new(bin.join(stage))
                 .arg(&input)
@@ -131,10 +164,10 @@ fn run_kept(
                 .args(extra_for(extra, stage)),
             &format!("stage `{stage}`"),
         )?;
-        if i + 1 == stages.len() {
+        if last && !writer {
             std::fs::copy(&target, out).map_err(|e| format!("{}: {e}", out.display()))?;
         }
-        if *stage != "collada-write" {
+        if !writer {
             let png = dir.join(format!("{stem}.{}.png", extension(stage)));
             let mut pictures = vec![(png, Vec::new())];
             if *stage == "skinweights" {

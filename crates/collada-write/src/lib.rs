@@ -17,8 +17,8 @@ use std::fmt::Write as _;
 use std::io::Write;
 
 use rig_geom::{
-    cross, mat4_from, mat4_mul as mul, mat4_rigid_inverse, mat4_rotation, norm, scale, Mat4, Real,
-    Vec3, MAT4_IDENTITY,
+    cross, mat4_mul as mul, mat4_rigid_inverse, mat4_rotation, norm, scale, Mat4, Real, Vec3,
+    MAT4_IDENTITY,
 };
 use rig_ir::Rig;
 use xml::writer::{EmitterConfig, EventWriter, XmlEvent};
@@ -46,29 +46,14 @@ impl Version {
     }
 }
 
-/// The document's up axis (the data is never rotated: this describes it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum UpAxis {
-    X,
-    Y,
-    Z,
-}
+pub use rig_geom::UpAxis;
 
-impl UpAxis {
-    pub fn name(self) -> &'static str {
-        match self {
-            UpAxis::X => "X_UP",
-            UpAxis::Y => "Y_UP",
-            UpAxis::Z => "Z_UP",
-        }
-    }
-
-    pub fn vector(self) -> Vec3 {
-        match self {
-            UpAxis::X => [1.0, 0.0, 0.0],
-            UpAxis::Y => [0.0, 1.0, 0.0],
-            UpAxis::Z => [0.0, 0.0, 1.0],
-        }
+/// The `<up_axis>` value of an axis.
+pub fn up_axis_name(up: UpAxis) -> &'static str {
+    match up {
+        UpAxis::X => "X_UP",
+        UpAxis::Y => "Y_UP",
+        UpAxis::Z => "Z_UP",
     }
 }
 
@@ -114,28 +99,14 @@ fn bone_tips(positions: &[Vec3], children: &[Vec<usize>], world: &[Mat4]) -> Vec
     out
 }
 
-/// Every joint's bind frame in the user's coordinates (rotation from
-/// [`rig_geom::bone_frames`], translation = the joint's position): local +y along the
-/// bone, the roll from `up` — and, for bones along `up`, from the forward direction: the
-/// skeleton's mirror plane's `normal × up` where it was made symmetric, else the axis
-/// after `up` (z for y up, x for z up, y for x up).
+/// Every joint's bind frame in the user's coordinates ([`rig_geom::bind_frames`], the
+/// forward direction from the skeleton's mirror plane where it was made symmetric).
 pub fn bind_frames(rig: &Rig, up: Vec3) -> Vec<Mat4> {
     let s = &rig.skeleton;
     let positions: Vec<Vec3> = s.joints.iter().map(|j| j.position).collect();
     let parents: Vec<Option<u32>> = s.joints.iter().map(|j| j.parent).collect();
-    let fallback = [up[2], up[0], up[1]];
-    let forward = s
-        .report
-        .mirror
-        .filter(|m| m.used)
-        .map(|m| cross(m.normal, up))
-        .filter(|f| norm(*f) > 1e-6)
-        .map_or(fallback, |f| scale(f, 1.0 / norm(f)));
-    rig_geom::bone_frames(&positions, &parents, up, forward)
-        .into_iter()
-        .zip(&positions)
-        .map(|(r, &p)| mat4_from(r, p))
-        .collect()
+    let mirror = s.report.mirror.filter(|m| m.used).map(|m| m.normal);
+    rig_geom::bind_frames(&positions, &parents, up, mirror)
 }
 
 /// Options of `collada-write`; see `collada-write --help`.
@@ -382,7 +353,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     let mut meter = String::new();
     push_num(&mut meter, options.unit_meter);
     w.leaf("unit", &[("name", &sanitize(&options.unit_name)), ("meter", &meter)], "")?;
-    w.leaf("up_axis", &[], options.up_axis.name())?;
+    w.leaf("up_axis", &[], up_axis_name(options.up_axis))?;
     w.close()?;
 
     // material
@@ -559,14 +530,8 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.close()?; // library_controllers
 
     // local transforms: the frame relative to the parent's (the root: to the armature's)
-    let local: Vec<Mat4> = joints
-        .iter()
-        .zip(&world)
-        .map(|(j, m)| match j.parent {
-            Some(p) => mul(&mat4_rigid_inverse(&world[p as usize]), m),
-            None => *m,
-        })
-        .collect();
+    let parents: Vec<Option<u32>> = joints.iter().map(|j| j.parent).collect();
+    let local = rig_geom::local_frames(&world, &parents);
     let children = rig_ir::children_of(joints);
 
     if options.demo_animation {

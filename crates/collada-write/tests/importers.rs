@@ -14,22 +14,13 @@ use std::process::Command;
 
 use collada_write::{Options, Version};
 
-fn check_dae() -> Option<PathBuf> {
-    let p = std::env::var_os("CHECK_DAE")
-        .map_or_else(|| test_data::root().join("../shared/collada/check-dae"), PathBuf::from);
-    if p.is_file() {
-        return Some(p);
-    }
-    let required = std::env::var("MESHRIG_REQUIRE_DATA").as_deref() == Ok("1")
-        || std::env::var_os("CHECK_DAE_REQUIRE").is_some();
-    assert!(!required, "check-dae not found at {} (set CHECK_DAE)", p.display());
-    eprintln!("check-dae not found at {}: skipping", p.display());
-    None
-}
-
 #[test]
 fn every_dev_mesh_loads_skinned_in_every_importer() {
-    let Some(check) = check_dae() else { return };
+    let Some(check) =
+        test_data::checker("CHECK_DAE", "../shared/collada/check-dae", "CHECK_DAE_REQUIRE")
+    else {
+        return;
+    };
     let dir = std::env::temp_dir().join(format!("collada-importers-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();

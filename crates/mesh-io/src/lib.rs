@@ -1,12 +1,13 @@
 //! Mesh readers: OBJ (via tobj), OFF, PLY (ascii, binary little/big endian, face lists of
-//! any size, tristrips), STL (ascii, binary), each optionally gzip-compressed (detected by
-//! magic bytes). All produce one [`SourceMesh`]: positions in the file's order and units,
+//! any size, tristrips), STL (ascii, binary), glTF 2.0 (`.glb`, `.gltf` with its buffers),
+//! each optionally gzip-compressed (detected by magic bytes). All produce one [`SourceMesh`]: positions in the file's order and units,
 //! polygons fan-triangulated, normals and UVs with their own corner indices.
 //!
 //! Readers never trust a size in a file: element counts are checked against the bytes
 //! actually present before anything is allocated.
 
 mod error;
+mod gltf;
 mod obj;
 mod off;
 mod ply;
@@ -25,6 +26,7 @@ pub enum Format {
     Off,
     Ply,
     Stl,
+    Gltf,
 }
 
 impl Format {
@@ -34,6 +36,7 @@ impl Format {
             Format::Off => "off",
             Format::Ply => "ply",
             Format::Stl => "stl",
+            Format::Gltf => "gltf",
         }
     }
 
@@ -43,6 +46,7 @@ impl Format {
             "off" => Some(Format::Off),
             "ply" => Some(Format::Ply),
             "stl" => Some(Format::Stl),
+            "gltf" | "glb" => Some(Format::Gltf),
             _ => None,
         }
     }
@@ -66,6 +70,18 @@ pub fn load_bytes(
     hint: Option<Format>,
     force: Option<Format>,
 ) -> Result<SourceMesh, LoadError> {
+    load_bytes_in(bytes, name, hint, force, None)
+}
+
+/// [`load_bytes`] for a file in folder `dir`, where a `.gltf` may keep its buffers (only
+/// files in that folder are ever opened; without `dir`, external buffers are refused).
+pub fn load_bytes_in(
+    bytes: &[u8],
+    name: &str,
+    hint: Option<Format>,
+    force: Option<Format>,
+    dir: Option<&Path>,
+) -> Result<SourceMesh, LoadError> {
     if bytes.is_empty() {
         return Err(LoadError::Empty);
     }
@@ -88,6 +104,7 @@ pub fn load_bytes(
         Format::Off => off::read(bytes)?,
         Format::Ply => ply::read(bytes)?,
         Format::Stl => stl::read(bytes)?,
+        Format::Gltf => gltf::read(bytes, dir)?,
     };
     mesh.name = name.to_string();
     mesh.format = format.name().to_string();
@@ -99,7 +116,15 @@ pub fn load_bytes(
 pub fn load_path(path: &Path, force: Option<Format>) -> Result<SourceMesh, LoadError> {
     let bytes = std::fs::read(path).map_err(LoadError::Io)?;
     let name = mesh_name(path);
-    load_bytes(&bytes, &name, Format::from_path(path), force)
+    load_bytes_in(&bytes, &name, Format::from_path(path), force, Some(folder_of(path)))
+}
+
+/// The folder a file is in (`.` for a bare file name).
+pub fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
 }
 
 /// The file stem without `.gz` and the format extension.
@@ -129,6 +154,9 @@ fn detect(bytes: &[u8], hint: Option<Format>) -> Result<Format, LoadError> {
     let trimmed = text.trim_start();
     if bytes.starts_with(b"ply") {
         return Ok(Format::Ply);
+    }
+    if gltf::looks_like_gltf(bytes) {
+        return Ok(Format::Gltf);
     }
     if off::is_off_keyword(trimmed.split_whitespace().next().unwrap_or("")) {
         return Ok(Format::Off);

@@ -4,6 +4,7 @@
 //! Everything is deterministic: ties are broken by point index.
 
 mod bvh;
+mod frames;
 mod graph;
 mod inside;
 mod kdtree;
@@ -12,6 +13,7 @@ mod mirror;
 mod pieces;
 
 pub use bvh::TriangleBvh;
+pub use frames::{bind_frames, local_frames, quaternion_of, rotation_of_quaternion, UpAxis};
 pub use graph::{Graph, Heap};
 pub use inside::InsideTester;
 pub use kdtree::KdTree;

@@ -102,3 +102,18 @@ pub fn run_stage(bin: &str, input: &[u8], args: &[&str], out: &Path) -> StageRun
         wrote: out.exists(),
     }
 }
+
+/// A shared checker script (`check-dae`, `check-gltf`): `$env_path` if set, else `default`
+/// relative to the workspace root. Missing, it fails the test when `MESHRIG_REQUIRE_DATA=1`
+/// or `$env_require` is set (CI), and returns `None` (skip) otherwise.
+pub fn checker(env_path: &str, default: &str, env_require: &str) -> Option<PathBuf> {
+    let p = std::env::var_os(env_path).map_or_else(|| root().join(default), PathBuf::from);
+    if p.is_file() {
+        return Some(p);
+    }
+    let required = std::env::var("MESHRIG_REQUIRE_DATA").as_deref() == Ok("1")
+        || std::env::var_os(env_require).is_some();
+    assert!(!required, "{} not found (set {env_path})", p.display());
+    eprintln!("{} not found: skipping", p.display());
+    None
+}

@@ -15,7 +15,8 @@ use stage_cli::{input_name, CliError, IoArgs, Log};
 struct Cli {
     #[command(flatten)]
     io: IoArgs,
-    /// Input format, when the content and file name do not say [obj, off, ply, stl].
+    /// Input format, when the content and file name do not say [obj, off, ply, stl, gltf
+    /// (also .glb)].
     #[arg(long, value_name = "FORMAT", value_parser = parse_format)]
     format: Option<mesh_io::Format>,
     /// Weld positions closer than this fraction of the bounding-box diagonal (0: only
@@ -42,7 +43,7 @@ struct Cli {
 
 fn parse_format(s: &str) -> Result<mesh_io::Format, String> {
     mesh_io::Format::from_name(s)
-        .ok_or_else(|| format!("unknown format `{s}` (obj, off, ply, stl)"))
+        .ok_or_else(|| format!("unknown format `{s}` (obj, off, ply, stl, gltf)"))
 }
 
 fn main() -> ExitCode {
@@ -61,14 +62,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Err(_) => "a meshrig frame".to_string(),
         };
         return Err(CliError(format!(
-            "{shown}: this is {what}, not a mesh file; mesh-graph reads OBJ, OFF, PLY or STL"
+            "{shown}: this is {what}, not a mesh file; mesh-graph reads OBJ, OFF, PLY, STL or glTF"
         )));
     }
     let (name, hint) = match path {
         Some(p) => (mesh_io::mesh_name(p), mesh_io::Format::from_path(p)),
         None => ("mesh".to_string(), None),
     };
-    let source = mesh_io::load_bytes(&bytes, &name, hint, cli.format)
+    let dir = path.map(mesh_io::folder_of);
+    let source = mesh_io::load_bytes_in(&bytes, &name, hint, cli.format, dir)
         .map_err(|e| CliError::about(&shown, &e))?;
     drop(bytes);
     log.info(format_args!(

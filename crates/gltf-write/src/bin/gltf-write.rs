@@ -1,0 +1,185 @@
+//! `gltf-write`: reads a rig frame, writes a skinned glTF 2.0 model (.glb or .gltf + .bin).
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, ValueEnum};
+use gltf_write::Options;
+use rig_geom::UpAxis;
+use rig_ir::Rig;
+use stage_cli::{input_name, CliError, IoArgs, Log};
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Up {
+    X,
+    Y,
+    Z,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Format {
+    /// One binary file (JSON + buffer).
+    Glb,
+    /// JSON in FILE.gltf, its buffer beside it in FILE.bin.
+    Gltf,
+}
+
+/// Stage 5 of meshrig, glTF flavour: write a rig frame (from `skinweights`) as a skinned
+/// glTF 2.0 model that three.js, Blender, Godot, Bevy, Unity (glTFast), Unreal and
+/// Assimp-based engines import: the original mesh (positions, normals, UVs; vertices split
+/// only at seams), four joints and weights per vertex, the joint tree with inverse bind
+/// matrices and, with --demo-animation, a short clip that bends every chain.
+///
+/// The file is y-up and in metres, as glTF requires: a mesh said to be z- or x-up
+/// (--up-axis) is turned, one in other units (--unit-meter) is scaled.
+///
+/// Example: mesh-graph cat.obj | contract | skeletonize | skinweights | gltf-write -o cat.glb
+#[derive(Debug, Parser)]
+#[command(name = "gltf-write", version, disable_version_flag = true)]
+struct Cli {
+    #[command(flatten)]
+    io: IoArgs,
+    /// File format [default: gltf when -o ends in .gltf, else glb]. A .gltf's buffer is
+    /// written beside it, with the same name ending in .bin.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    format: Option<Format>,
+    /// Add a one-second clip that bends every joint with a parent and a child.
+    #[arg(long)]
+    demo_animation: bool,
+    /// How far the demo clip bends each joint, in degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 30.0,
+        requires = "demo_animation",
+        allow_negative_numbers = true
+    )]
+    demo_degrees: f64,
+    /// The mesh's up axis; the model is turned so that it is +y in the file.
+    #[arg(long, value_enum, value_name = "AXIS", default_value_t = Up::Y)]
+    up_axis: Up,
+    /// Metres per unit of the mesh's coordinates; the model is scaled to metres.
+    #[arg(long, value_name = "METERS", default_value_t = 1.0)]
+    unit_meter: f64,
+    /// Print the version of gltf-write.
+    #[arg(short = 'V', long = "tool-version", action = clap::ArgAction::Version)]
+    tool_version: Option<bool>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if !(cli.unit_meter.is_finite() && cli.unit_meter > 0.0) {
+        eprintln!("gltf-write: error: --unit-meter {}: must be a positive number", cli.unit_meter);
+        return ExitCode::from(2);
+    }
+    if !cli.demo_degrees.is_finite() {
+        eprintln!("gltf-write: error: --demo-degrees {}: must be finite", cli.demo_degrees);
+        return ExitCode::from(2);
+    }
+    if cli.format == Some(Format::Gltf) && cli.io.output.is_none() {
+        eprintln!(
+            "gltf-write: error: --format gltf writes two files (.gltf and .bin): give -o FILE.gltf"
+        );
+        return ExitCode::from(2);
+    }
+    stage_cli::run_main("gltf-write", || run(cli))
+}
+
+/// `FILE.gltf` → `FILE.bin` (any other name: the name plus `.bin`).
+fn bin_path(gltf: &Path) -> PathBuf {
+    match gltf.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("gltf") => gltf.with_extension("bin"),
+        _ => {
+            let mut s = gltf.as_os_str().to_owned();
+            s.push(".bin");
+            PathBuf::from(s)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    let log = Log::new("gltf-write", cli.io.quiet);
+    let path = cli.io.input.as_deref();
+    let shown = input_name(path);
+    let out = cli.io.output.as_deref();
+    let by_name = out
+        .and_then(|o| o.extension())
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    let format = cli.format.unwrap_or(if by_name { Format::Gltf } else { Format::Glb });
+    let options = Options {
+        demo_animation: cli.demo_animation,
+        demo_degrees: cli.demo_degrees,
+        up_axis: match cli.up_axis {
+            Up::X => UpAxis::X,
+            Up::Y => UpAxis::Y,
+            Up::Z => UpAxis::Z,
+        },
+        unit_meter: cli.unit_meter,
+    };
+    let rig: Rig = stage_cli::read_frame(path)?;
+    let doc = gltf_write::build(&rig, &options).map_err(|e| CliError::about(&shown, &e))?;
+    let bytes = match (format, out) {
+        (Format::Gltf, Some(out)) => {
+            let bin = bin_path(out);
+            let name = bin.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            let text = doc
+                .gltf(&gltf_write::uri_of_file_name(&name))
+                .map_err(|e| CliError::about(&shown, &e))?;
+            // The buffer first: a .gltf never names a .bin that is not there.
+            stage_cli::write_atomic(&bin, doc.bin())?;
+            stage_cli::write_atomic(out, &text)?;
+            text.len() + doc.bin().len()
+        }
+        (_, Some(out)) => {
+            let glb = doc.glb().map_err(|e| CliError::about(&shown, &e))?;
+            stage_cli::write_atomic(out, &glb)?;
+            glb.len()
+        }
+        (_, None) => {
+            let glb = doc.glb().map_err(|e| CliError::about(&shown, &e))?;
+            let stdout = std::io::stdout();
+            if stdout.is_terminal() {
+                return Err(CliError::msg(
+                    "refusing to write a binary .glb to a terminal: use -o FILE.glb or a pipe",
+                ));
+            }
+            let mut lock = stdout.lock();
+            lock.write_all(&glb)
+                .and_then(|()| lock.flush())
+                .map_err(|e| CliError(format!("<stdout>: {e}")))?;
+            glb.len()
+        }
+    };
+    let s = &doc.summary;
+    if s.truncated_vertices > 0 {
+        log.info(format_args!(
+            "{} vertices had more than {} influences: kept the strongest {}, renormalised",
+            s.truncated_vertices,
+            gltf_write::MAX_INFLUENCES,
+            gltf_write::MAX_INFLUENCES
+        ));
+    }
+    if let Some((from, to)) = s.renamed.first() {
+        log.info(format_args!(
+            "{} joint names changed to be unique and printable (first: {from:?} -> {to:?})",
+            s.renamed.len()
+        ));
+    }
+    log.done(format_args!(
+        "glTF {} from {shown}: {} positions -> {} vertices, {} triangles, {} joints{}{}, {bytes} bytes",
+        if format == Format::Gltf { ".gltf + .bin" } else { ".glb" },
+        s.positions,
+        s.vertices,
+        s.triangles,
+        s.joints,
+        if s.computed_normals { ", normals computed" } else { "" },
+        if s.animated_joints > 0 {
+            format!(", demo animation of {} joints", s.animated_joints)
+        } else {
+            String::new()
+        },
+    ));
+    Ok(())
+}

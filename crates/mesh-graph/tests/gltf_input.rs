@@ -1,0 +1,281 @@
+//! glTF / GLB input: the dev rigs' own files read with their bind OBJs' counts, and
+//! hostile files refused with one line naming the file, exit 1, no output, and no file
+//! opened outside the input's folder.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tmpdir(name: &str) -> PathBuf {
+    test_data::scratch_dir("mesh-graph-gltf", name)
+}
+
+fn run(input: &Path, out: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mesh-graph"))
+        .arg(input)
+        .arg("-o")
+        .arg(out)
+        .arg("--report-json")
+        .arg(out.with_extension("json"))
+        .output()
+        .unwrap()
+}
+
+fn b64(bytes: &[u8]) -> String {
+    const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in bytes.chunks(3) {
+        let n = (u32::from(c[0]) << 16)
+            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+            | u32::from(*c.get(2).unwrap_or(&0));
+        for k in 0..4 {
+            if k <= c.len() {
+                s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// A one-triangle glTF (positions + u16 indices in one buffer), `edit` applied to its JSON.
+fn triangle(edit: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
+    let mut bin = Vec::new();
+    for x in [0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        bin.extend_from_slice(&x.to_le_bytes());
+    }
+    for i in [0u16, 1, 2, 0] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let mut doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "buffers": [{"byteLength": bin.len(), "uri": format!("data:application/octet-stream;base64,{}", b64(&bin))}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 36, "byteLength": 6}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+             "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}
+        ]
+    });
+    edit(&mut doc);
+    serde_json::to_vec(&doc).unwrap()
+}
+
+fn assert_rejected(dir: &Path, name: &str, content: &[u8], needle: &str) {
+    let input = dir.join(name);
+    std::fs::write(&input, content).unwrap();
+    let out = dir.join("out.graph");
+    let o = run(&input, &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+    assert_eq!(err.lines().count(), 1, "{name}: {err}");
+    assert!(err.contains(name) && err.contains(needle), "{name}: expected `{needle}`: {err}");
+    assert!(!out.exists() && !out.with_extension("json").exists(), "{name}: output left");
+    std::fs::remove_file(&input).unwrap();
+}
+
+fn vertex_lines(obj: &Path) -> Vec<[f64; 3]> {
+    std::fs::read_to_string(obj)
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+/// The rigged dev models' own glTF files give the positions and faces of the OBJs they
+/// were converted to, in the same order (left.glb: the same triangles too).
+#[test]
+fn rigged_gltf_sources_read_as_their_bind_objs() {
+    let Some(data) = test_data::shared_data() else {
+        assert!(std::env::var("MESHRIG_REQUIRE_DATA").as_deref() != Ok("1"));
+        return;
+    };
+    for (gltf, obj) in [
+        ("rigged/webxr_hand_left/left.glb", "rigged/webxr_hand_left/webxr_hand_left_bind.obj"),
+        ("rigged/simpleskin/SimpleSkin.gltf", "rigged/simpleskin/simpleskin_bind.obj"),
+    ] {
+        let mesh = mesh_io::load_path(&data.join(gltf), None).unwrap();
+        let obj_path = data.join(obj);
+        let obj_path = if obj_path.is_file() {
+            obj_path
+        } else {
+            test_data::fixture("webxr_hand_left_bind.obj")
+        };
+        let want = mesh_io::load_path(&obj_path, None).unwrap();
+        assert_eq!(mesh.format, "gltf");
+        assert_eq!(mesh.positions.len(), want.positions.len(), "{gltf}");
+        assert_eq!(mesh.triangles.len(), want.triangles.len(), "{gltf}");
+        let scale = rig_geom_diag(&want.positions);
+        let raw = vertex_lines(&obj_path);
+        for (k, (a, b)) in mesh.positions.iter().zip(&raw).enumerate() {
+            let d = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
+            assert!(d <= 1e-5 * scale, "{gltf}: position {k} is {a:?}, the OBJ has {b:?}");
+        }
+        // SimpleSkin's OBJ splits its quads along the other diagonal.
+        if gltf.ends_with("left.glb") {
+            assert_eq!(mesh.triangles, want.triangles, "{gltf}");
+        }
+    }
+}
+
+fn rig_geom_diag(ps: &[[f64; 3]]) -> f64 {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in ps {
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    (0..3).map(|i| (hi[i] - lo[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Node transforms are applied (a mirrored node keeps its triangles facing out) and
+/// strips and fans become triangles.
+#[test]
+fn node_transforms_strips_and_fans() {
+    let doc = triangle(|d| {
+        d["nodes"] = serde_json::json!([
+            {"children": [1], "translation": [10, 0, 0]},
+            {"mesh": 0, "scale": [-1, 2, 1]}
+        ]);
+    });
+    let m = mesh_io::load_bytes(&doc, "t", None, None).unwrap();
+    assert_eq!(m.positions, [[10.0, 0.0, 0.0], [9.0, 0.0, 0.0], [10.0, 2.0, 0.0]]);
+    assert_eq!(m.triangles, [[0, 2, 1]], "mirrored: winding flipped");
+    for (mode, want) in [(5, vec![[0, 1, 2]]), (6, vec![[1, 2, 0]])] {
+        let doc = triangle(|d| d["meshes"][0]["primitives"][0]["mode"] = mode.into());
+        let m = mesh_io::load_bytes(&doc, "t", None, None).unwrap();
+        assert_eq!(m.triangles, want, "mode {mode}");
+    }
+}
+
+#[test]
+fn hostile_gltf_files_are_refused_cleanly() {
+    let d = tmpdir("hostile");
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        (
+            "oob.gltf",
+            triangle(|d| d["accessors"][0]["count"] = 4.into()),
+            "4 elements from byte 0 run past buffer view 0",
+        ),
+        (
+            "view.gltf",
+            triangle(|d| d["bufferViews"][1]["byteLength"] = 600.into()),
+            "runs past buffer 0",
+        ),
+        ("index.gltf", triangle(|d| d["accessors"][1]["count"] = 2.into()), ""),
+        (
+            "huge.gltf",
+            triangle(|d| {
+                d["accessors"][0] = serde_json::json!(
+                    {"componentType": 5126, "count": 4_000_000_000u64, "type": "VEC3"});
+            }),
+            "claims 4000000000 elements without any bytes",
+        ),
+        (
+            "parent.gltf",
+            triangle(|d| d["nodes"] = serde_json::json!([{"children": [0], "mesh": 0}])),
+            "node 0 is reached twice",
+        ),
+        (
+            "dotdot.gltf",
+            triangle(|d| d["buffers"][0]["uri"] = "../secret.bin".into()),
+            "is not a plain file name beside the input",
+        ),
+        (
+            "abs.gltf",
+            triangle(|d| d["buffers"][0]["uri"] = "/etc/passwd".into()),
+            "is not a plain file name beside the input",
+        ),
+        (
+            "url.gltf",
+            triangle(|d| d["buffers"][0]["uri"] = "http://example.com/x.bin".into()),
+            "is not a plain file name beside the input",
+        ),
+        (
+            "draco.gltf",
+            triangle(|d| {
+                d["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"])
+            }),
+            "needs KHR_draco_mesh_compression",
+        ),
+        ("json.gltf", b"{\"asset\": {\"version\": \"2.0\"".to_vec(), "glTF: JSON"),
+        (
+            "lines.gltf",
+            triangle(|d| d["meshes"][0]["primitives"][0]["mode"] = 1.into()),
+            "only points or lines",
+        ),
+    ];
+    // An index past the vertices: shrink the position accessor instead.
+    let mut cases = cases;
+    cases[2] = (
+        "index.gltf",
+        triangle(|d| {
+            d["accessors"][0]["count"] = 2.into();
+            d["accessors"][0]["max"] = serde_json::json!([1, 0, 0]);
+        }),
+        "index 2 past its 2 vertices",
+    );
+    for (name, content, needle) in &cases {
+        assert_rejected(&d, name, content, needle);
+    }
+    // A symlink beside the input that leads out of its folder.
+    let outside = tmpdir("outside");
+    std::fs::write(outside.join("data.bin"), [0u8; 64]).unwrap();
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(outside.join("data.bin"), d.join("link.bin")).unwrap();
+        let doc = triangle(|d| d["buffers"][0]["uri"] = "link.bin".into());
+        assert_rejected(&d, "link.gltf", &doc, "leads outside the input's folder");
+        std::fs::remove_file(d.join("link.bin")).unwrap();
+    }
+    // GLB: truncated, and a JSON chunk longer than the file.
+    let glb = |json: &[u8], bin: &[u8]| {
+        let mut j = json.to_vec();
+        while j.len() % 4 != 0 {
+            j.push(b' ');
+        }
+        let mut out = b"glTF".to_vec();
+        out.extend_from_slice(&2u32.to_le_bytes());
+        out.extend_from_slice(&((12 + 8 + j.len() + 8 + bin.len()) as u32).to_le_bytes());
+        out.extend_from_slice(&(j.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"JSON");
+        out.extend_from_slice(&j);
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(bin);
+        out
+    };
+    let good = glb(&triangle(|_| {}), &[]);
+    assert!(mesh_io::load_bytes(&good, "t", None, None).is_ok());
+    assert_rejected(&d, "cut.glb", &good[..good.len() * 3 / 5], "GLB file is truncated");
+    let mut long = good.clone();
+    long[12..16].copy_from_slice(&100_000u32.to_le_bytes());
+    assert_rejected(&d, "long.glb", &long, "claims 100000 bytes, past the end of the file");
+    let mut v1 = good.clone();
+    v1[4] = 1;
+    assert_rejected(&d, "v1.glb", &v1, "GLB version 1");
+    // An external buffer from standard input cannot be resolved.
+    std::fs::write(d.join("tri.bin"), [0u8; 44]).unwrap();
+    let doc = triangle(|d| d["buffers"][0]["uri"] = "tri.bin".into());
+    let e = mesh_io::load_bytes(&doc, "t", None, None).unwrap_err().to_string();
+    assert!(e.contains("only read beside an input file"), "{e}");
+    // ... but beside a file it is.
+    std::fs::write(d.join("tri.gltf"), &doc).unwrap();
+    let m = mesh_io::load_path(&d.join("tri.gltf"), None).unwrap();
+    assert_eq!(m.positions.len(), 3);
+    std::fs::remove_dir_all(&d).unwrap();
+    std::fs::remove_dir_all(&outside).unwrap();
+}

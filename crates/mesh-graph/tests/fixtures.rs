@@ -119,3 +119,32 @@ fn normalised_graph_is_scale_and_translation_invariant() {
         }
     }
 }
+
+/// An STL export of a fixture (a soup: three corners per triangle, as every STL is) reads
+/// back as the fixture's own connected mesh: one position per distinct point, so writers
+/// export it welded instead of as loose triangles.
+#[test]
+fn an_stl_export_reads_back_as_a_connected_mesh() {
+    for name in ["cat_lowres.obj", "hand_lowres.obj"] {
+        let src = mesh_io::load_path(&fixtures().join(name), None).unwrap();
+        let mut stl = vec![0u8; 80];
+        stl.extend_from_slice(&(src.triangles.len() as u32).to_le_bytes());
+        for t in &src.triangles {
+            stl.extend_from_slice(&[0u8; 12]);
+            for &v in t {
+                for c in src.positions[v as usize] {
+                    stl.extend_from_slice(&(c as f32).to_le_bytes());
+                }
+            }
+            stl.extend_from_slice(&[0, 0]);
+        }
+        let back = mesh_io::load_bytes(&stl, "soup", None, None).unwrap();
+        assert_eq!(back.format, "stl");
+        assert_eq!(back.triangles.len(), src.triangles.len(), "{name}");
+        // Every fixture position is used and distinct, so the counts agree exactly.
+        assert_eq!(back.positions.len(), src.positions.len(), "{name}");
+        let g = mesh_graph::run(back, &Default::default()).unwrap();
+        assert_eq!(g.report.exact_duplicate_positions, 0, "{name}");
+        assert_eq!(g.report.exact.components, 1, "{name}: one connected piece");
+    }
+}

@@ -1,6 +1,8 @@
 //! STL, ascii (`solid … facet … vertex x y z …`) and binary (80-byte header, `u32`
-//! count, 50 bytes a triangle). STL is a triangle soup: every corner is its own position
-//! here, and `mesh-graph` welds them. Facet normals are not kept (they are per face).
+//! count, 50 bytes a triangle). STL is a triangle soup: corners at bit-identical
+//! coordinates become one position here (nothing moves; STL has no normals or UVs whose
+//! seams that could lose), so the exported model is a connected mesh rather than loose
+//! triangles. Facet normals are not kept (they are per face).
 
 use rig_ir::{PolygonCounts, SourceMesh};
 
@@ -18,11 +20,36 @@ pub(crate) fn looks_binary(bytes: &[u8]) -> bool {
 }
 
 pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
-    if looks_binary(bytes) || !bytes.starts_with(b"solid") {
-        read_binary(bytes)
+    let mut mesh = if looks_binary(bytes) || !bytes.starts_with(b"solid") {
+        read_binary(bytes)?
     } else {
-        read_ascii(bytes)
+        read_ascii(bytes)?
+    };
+    weld_identical(&mut mesh);
+    Ok(mesh)
+}
+
+/// Merges positions with bit-identical coordinates (0.0 and -0.0 alike), keeping the first
+/// occurrence's order.
+fn weld_identical(mesh: &mut SourceMesh) {
+    let mut id: std::collections::HashMap<[u64; 3], u32> =
+        std::collections::HashMap::with_capacity(mesh.positions.len() / 4);
+    let mut kept = Vec::with_capacity(mesh.positions.len() / 4);
+    let remap: Vec<u32> = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            let key = p.map(|x| if x == 0.0 { 0 } else { x.to_bits() });
+            *id.entry(key).or_insert_with(|| {
+                kept.push(*p);
+                kept.len() as u32 - 1
+            })
+        })
+        .collect();
+    for t in &mut mesh.triangles {
+        *t = t.map(|v| remap[v as usize]);
     }
+    mesh.positions = kept;
 }
 
 fn read_binary(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
@@ -134,6 +161,34 @@ mod tests {
         let b = read(&bin).unwrap();
         assert_eq!(a.positions, b.positions);
         assert_eq!(a.triangles, b.triangles);
+    }
+
+    #[test]
+    fn corners_at_the_same_point_are_one_position() {
+        // Two triangles of a square, sharing an edge; one corner written as -0.
+        let ascii = b"solid t
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 1 0 0
+vertex 1 1 0
+endloop
+endfacet
+facet normal 0 0 1
+outer loop
+vertex -0 0 0
+vertex 1 1 0
+vertex 0 1 0
+endloop
+endfacet
+endsolid t
+";
+        let m = read(ascii).unwrap();
+        assert_eq!(
+            m.positions,
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]
+        );
+        assert_eq!(m.triangles, [[0, 1, 2], [0, 2, 3]]);
     }
 
     #[test]

@@ -143,3 +143,25 @@ fn names_are_sanitised_and_unique() {
     assert_eq!(back.joint_names[0], "bob_small");
     assert_eq!(back.joint_names[1], "left_hand_01");
 }
+
+/// meshrig's own COLLADA reader gives back the user's mesh from a written document: every
+/// triangle's corners at the same positions, with the same UVs and normals.
+#[test]
+fn mesh_io_reads_a_written_document_back_as_the_users_mesh() {
+    for mesh in ["spot_control_mesh.obj", "blub_lowres.obj"] {
+        let rig = rig_of(&fixture(mesh));
+        let dae = dae_of(&rig, &Default::default());
+        let back = mesh_io::load_bytes(&dae, "back", None, None).unwrap();
+        assert_eq!(back.format, "dae");
+        let src = &rig.skeleton.contracted.graph.source;
+        assert_eq!(back.positions, src.positions, "{mesh}: positions in order, exactly");
+        assert_eq!(back.triangles, src.triangles, "{mesh}");
+        assert_eq!(back.uv_corners, src.uv_corners, "{mesh}");
+        assert_eq!(back.uvs, src.uvs, "{mesh}");
+        assert_eq!(back.normal_corners, src.normal_corners, "{mesh}");
+        for (a, b) in back.normals.iter().zip(&src.normals) {
+            let b = rig_geom::scale(*b, 1.0 / rig_geom::norm(*b));
+            assert!(rig_geom::dist(*a, b) < 1e-12, "{mesh}: {a:?} vs {b:?}");
+        }
+    }
+}

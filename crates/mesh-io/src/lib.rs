@@ -1,11 +1,12 @@
 //! Mesh readers: OBJ (via tobj), OFF, PLY (ascii, binary little/big endian, face lists of
 //! any size, tristrips), STL (ascii, binary), glTF 2.0 (`.glb`, `.gltf` with its buffers),
-//! each optionally gzip-compressed (detected by magic bytes). All produce one [`SourceMesh`]: positions in the file's order and units,
+//! COLLADA (`.dae` geometry), each optionally gzip-compressed (detected by magic bytes). All produce one [`SourceMesh`]: positions in the file's order and units,
 //! polygons fan-triangulated, normals and UVs with their own corner indices.
 //!
 //! Readers never trust a size in a file: element counts are checked against the bytes
 //! actually present before anything is allocated.
 
+mod dae;
 mod error;
 mod gltf;
 mod obj;
@@ -27,6 +28,7 @@ pub enum Format {
     Ply,
     Stl,
     Gltf,
+    Dae,
 }
 
 impl Format {
@@ -37,6 +39,7 @@ impl Format {
             Format::Ply => "ply",
             Format::Stl => "stl",
             Format::Gltf => "gltf",
+            Format::Dae => "dae",
         }
     }
 
@@ -47,6 +50,7 @@ impl Format {
             "ply" => Some(Format::Ply),
             "stl" => Some(Format::Stl),
             "gltf" | "glb" => Some(Format::Gltf),
+            "dae" => Some(Format::Dae),
             _ => None,
         }
     }
@@ -105,6 +109,7 @@ pub fn load_bytes_in(
         Format::Ply => ply::read(bytes)?,
         Format::Stl => stl::read(bytes)?,
         Format::Gltf => gltf::read(bytes, dir)?,
+        Format::Dae => dae::read(bytes)?,
     };
     mesh.name = name.to_string();
     mesh.format = format.name().to_string();
@@ -154,6 +159,9 @@ fn detect(bytes: &[u8], hint: Option<Format>) -> Result<Format, LoadError> {
     let trimmed = text.trim_start();
     if bytes.starts_with(b"ply") {
         return Ok(Format::Ply);
+    }
+    if dae::looks_like_collada(bytes) {
+        return Ok(Format::Dae);
     }
     if gltf::looks_like_gltf(bytes) {
         return Ok(Format::Gltf);

@@ -16,7 +16,7 @@ struct Cli {
     #[command(flatten)]
     io: IoArgs,
     /// Input format, when the content and file name do not say [obj, off, ply, stl, gltf
-    /// (also .glb)].
+    /// (also .glb), dae].
     #[arg(long, value_name = "FORMAT", value_parser = parse_format)]
     format: Option<mesh_io::Format>,
     /// Weld positions closer than this fraction of the bounding-box diagonal (0: only
@@ -43,7 +43,7 @@ struct Cli {
 
 fn parse_format(s: &str) -> Result<mesh_io::Format, String> {
     mesh_io::Format::from_name(s)
-        .ok_or_else(|| format!("unknown format `{s}` (obj, off, ply, stl, gltf)"))
+        .ok_or_else(|| format!("unknown format `{s}` (obj, off, ply, stl, gltf, dae)"))
 }
 
 fn main() -> ExitCode {
@@ -62,7 +62,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Err(_) => "a meshrig frame".to_string(),
         };
         return Err(CliError(format!(
-            "{shown}: this is {what}, not a mesh file; mesh-graph reads OBJ, OFF, PLY, STL or glTF"
+            "{shown}: this is {what}, not a mesh file; mesh-graph reads OBJ, OFF, PLY, STL, glTF or COLLADA"
         )));
     }
     let (name, hint) = match path {

@@ -1,12 +1,12 @@
-//! glTF / GLB input: the dev rigs' own files read with their bind OBJs' counts, and
-//! hostile files refused with one line naming the file, exit 1, no output, and no file
-//! opened outside the input's folder.
+//! glTF / GLB and COLLADA input: the dev rigs' own files read with their bind OBJs'
+//! counts, and hostile files refused with one line naming the file, exit 1, no output,
+//! and no file opened outside the input's folder.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn tmpdir(name: &str) -> PathBuf {
-    test_data::scratch_dir("mesh-graph-gltf", name)
+    test_data::scratch_dir("mesh-graph-scene", name)
 }
 
 fn run(input: &Path, out: &Path) -> Output {
@@ -93,8 +93,9 @@ fn vertex_lines(obj: &Path) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// The rigged dev models' own glTF files give the positions and faces of the OBJs they
-/// were converted to, in the same order (left.glb: the same triangles too).
+/// The rigged dev models' own glTF and COLLADA files give the positions and faces of the
+/// OBJs they were converted to, in the same order (left.glb, riggedSimple.dae: the same
+/// triangles too).
 #[test]
 fn rigged_gltf_sources_read_as_their_bind_objs() {
     let Some(data) = test_data::shared_data() else {
@@ -104,6 +105,7 @@ fn rigged_gltf_sources_read_as_their_bind_objs() {
     for (gltf, obj) in [
         ("rigged/webxr_hand_left/left.glb", "rigged/webxr_hand_left/webxr_hand_left_bind.obj"),
         ("rigged/simpleskin/SimpleSkin.gltf", "rigged/simpleskin/simpleskin_bind.obj"),
+        ("rigged/riggedsimple/riggedSimple.dae", "rigged/riggedsimple/riggedsimple_bind.obj"),
     ] {
         let mesh = mesh_io::load_path(&data.join(gltf), None).unwrap();
         let obj_path = data.join(obj);
@@ -113,7 +115,7 @@ fn rigged_gltf_sources_read_as_their_bind_objs() {
             test_data::fixture("webxr_hand_left_bind.obj")
         };
         let want = mesh_io::load_path(&obj_path, None).unwrap();
-        assert_eq!(mesh.format, "gltf");
+        assert_eq!(mesh.format, if gltf.ends_with(".dae") { "dae" } else { "gltf" });
         assert_eq!(mesh.positions.len(), want.positions.len(), "{gltf}");
         assert_eq!(mesh.triangles.len(), want.triangles.len(), "{gltf}");
         let scale = rig_geom_diag(&want.positions);
@@ -123,10 +125,26 @@ fn rigged_gltf_sources_read_as_their_bind_objs() {
             assert!(d <= 1e-5 * scale, "{gltf}: position {k} is {a:?}, the OBJ has {b:?}");
         }
         // SimpleSkin's OBJ splits its quads along the other diagonal.
-        if gltf.ends_with("left.glb") {
-            assert_eq!(mesh.triangles, want.triangles, "{gltf}");
+        if !gltf.ends_with("SimpleSkin.gltf") {
+            assert_eq!(mesh.triangles, face_lines(&obj_path), "{gltf}");
         }
     }
+}
+
+/// The `f` lines of an OBJ of triangles, 0-based, as written.
+fn face_lines(obj: &Path) -> Vec<[u32; 3]> {
+    std::fs::read_to_string(obj)
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.strip_prefix("f "))
+        .map(|l| {
+            let v: Vec<u32> = l
+                .split_whitespace()
+                .map(|c| c.split('/').next().unwrap().parse::<u32>().unwrap() - 1)
+                .collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
 }
 
 fn rig_geom_diag(ps: &[[f64; 3]]) -> f64 {
@@ -278,4 +296,106 @@ fn hostile_gltf_files_are_refused_cleanly() {
     assert_eq!(m.positions.len(), 3);
     std::fs::remove_dir_all(&d).unwrap();
     std::fs::remove_dir_all(&outside).unwrap();
+}
+
+/// A COLLADA document around `body` (inside `<library_geometries>`) and `scene`.
+fn dae(body: &str, scene: &str) -> Vec<u8> {
+    format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2008/03/COLLADASchema" version="1.5.0">
+<library_geometries>{body}</library_geometries>
+<library_visual_scenes><visual_scene id="S">{scene}</visual_scene></library_visual_scenes>
+<scene><instance_visual_scene url="#S"/></scene>
+</COLLADA>"##
+    )
+    .into_bytes()
+}
+
+/// A quad as a polylist, positions `pos`, vcount `vcount`, indices `p`.
+fn quad(pos: &str, count: usize, vcount: &str, p: &str) -> String {
+    format!(
+        r##"<geometry id="g"><mesh>
+<source id="pos"><float_array id="pa" count="{n}">{pos}</float_array>
+<technique_common><accessor source="#pa" count="{count}" stride="3"/></technique_common></source>
+<vertices id="v"><input semantic="POSITION" source="#pos"/></vertices>
+<polylist count="1"><input semantic="VERTEX" source="#v" offset="0"/><vcount>{vcount}</vcount><p>{p}</p></polylist>
+</mesh></geometry>"##,
+        n = pos.split_whitespace().count()
+    )
+}
+
+const SQUARE: &str = "0 0 0 1 0 0 1 1 0 0 1 0";
+
+#[test]
+fn collada_node_transforms_and_polygons() {
+    let node = r##"<node><translate>10 0 0</translate><rotate>0 0 1 90</rotate>
+        <node><scale>-1 1 1</scale><instance_geometry url="#g"/></node></node>"##;
+    let m =
+        mesh_io::load_bytes(&dae(&quad(SQUARE, 4, "4", "0 1 2 3"), node), "q", None, None).unwrap();
+    assert_eq!(m.format, "dae");
+    assert_eq!(m.polygons.quads, 1);
+    // x mirrored, then turned 90° about z, then moved by 10 along x.
+    let want = [[10.0, 0.0, 0.0], [10.0, -1.0, 0.0], [9.0, -1.0, 0.0], [9.0, 0.0, 0.0]];
+    for (a, b) in m.positions.iter().zip(&want) {
+        assert!((0..3).all(|i| (a[i] - b[i]).abs() < 1e-12), "{a:?} vs {b:?}");
+    }
+    assert_eq!(m.triangles, [[3, 2, 1], [3, 1, 0]], "mirrored: winding reversed");
+}
+
+#[test]
+fn hostile_collada_documents_are_refused_cleanly() {
+    let d = tmpdir("hostile-dae");
+    let ok =
+        dae(&quad(SQUARE, 4, "4", "0 1 2 3"), r##"<node><instance_geometry url="#g"/></node>"##);
+    assert!(mesh_io::load_bytes(&ok, "q", None, None).is_ok());
+    let deep =
+        format!("<COLLADA>{}{}</COLLADA>", "<node>".repeat(20_000), "</node>".repeat(20_000));
+    let dtd = String::from_utf8(ok.clone())
+        .unwrap()
+        .replace("<COLLADA ", "<!DOCTYPE COLLADA [<!ENTITY a \"aaaaaaaaaa\">]>\n<COLLADA ");
+    let inst = |url: &str| format!(r#"<node><instance_geometry url="{url}"/></node>"#);
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("deep.dae", deep.into_bytes(), "nested deeper than 256 levels"),
+        ("dtd.dae", dtd.into_bytes(), "COLLADA: XML: "),
+        (
+            "index.dae",
+            dae(&quad(SQUARE, 4, "4", "0 1 2 7"), &inst("#g")),
+            "vertex index 7, but the source has 4",
+        ),
+        (
+            "count.dae",
+            dae(&quad(SQUARE, 9, "4", "0 1 2 3"), &inst("#g")),
+            "accessor count 9 needs more than the 12 numbers present",
+        ),
+        (
+            "vcount.dae",
+            dae(&quad(SQUARE, 4, "5", "0 1 2 3"), &inst("#g")),
+            "<vcount> adds up to 5, <p> holds 4 corners",
+        ),
+        (
+            "missing.dae",
+            dae(&quad(SQUARE, 4, "4", "0 1 2 3"), &inst("#nothing")),
+            "geometry \"#nothing\" does not exist",
+        ),
+        (
+            "external.dae",
+            dae(&quad(SQUARE, 4, "4", "0 1 2 3"), &inst("other.dae#g")),
+            "only references inside the document are read",
+        ),
+        (
+            "nan.dae",
+            dae(&quad("0 0 0 1 0 0 1 nan 0 0 1 0", 4, "4", "0 1 2 3"), &inst("#g")),
+            "non-finite",
+        ),
+    ];
+    for (name, content, needle) in &cases {
+        assert_rejected(&d, name, content, needle);
+    }
+    // An <instance_node> that instances itself.
+    let looped = String::from_utf8(dae(&quad(SQUARE, 4, "4", "0 1 2 3"), "")).unwrap().replace(
+        "<library_visual_scenes>",
+        r##"<library_nodes><node id="n"><instance_node url="#n"/></node></library_nodes><library_visual_scenes>"##,
+    ).replace(r#"<visual_scene id="S">"#, r##"<visual_scene id="S"><node><instance_node url="#n"/></node>"##);
+    assert_rejected(&d, "loop.dae", looped.as_bytes(), "an <instance_node> loop?");
+    std::fs::remove_dir_all(&d).unwrap();
 }

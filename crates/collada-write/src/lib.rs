@@ -139,6 +139,32 @@ impl Default for Options {
     }
 }
 
+impl Options {
+    /// The defaults, with the up axis and unit the mesh file declared (glTF, COLLADA).
+    pub fn for_mesh(src: &rig_ir::SourceMesh) -> Options {
+        let unit_meter = src.meters_per_unit.unwrap_or(1.0);
+        Options {
+            up_axis: src.up_axis.and_then(UpAxis::from_index).unwrap_or(UpAxis::Y),
+            unit_meter,
+            unit_name: unit_name_for(unit_meter).to_string(),
+            ..Default::default()
+        }
+    }
+}
+
+/// The `<unit name>` of a unit of `meters`: meter, centimeter, millimeter, inch, foot,
+/// else unit.
+pub fn unit_name_for(meters: Real) -> &'static str {
+    let names = [
+        (1.0, "meter"),
+        (0.01, "centimeter"),
+        (0.001, "millimeter"),
+        (0.0254, "inch"),
+        (0.3048, "foot"),
+    ];
+    names.iter().find(|(m, _)| (meters / m - 1.0).abs() < 1e-9).map_or("unit", |(_, n)| n)
+}
+
 /// Timestamp written unless one is asked for, so the same input gives the same bytes.
 pub const DEFAULT_CREATED: &str = "1970-01-01T00:00:00Z";
 

@@ -122,3 +122,26 @@ fn golden_document_of_spot_control_mesh() {
         );
     }
 }
+
+/// The up axis and unit the mesh file declared (a z-up COLLADA in centimetres) are what
+/// the document says unless the options say otherwise.
+#[test]
+fn the_mesh_files_up_axis_and_unit_are_the_default() {
+    let d = tmp("declared");
+    let mut rig = common::rig_of(&fixture("bob_small.ply"));
+    let src = &mut rig.skeleton.contracted.graph.source;
+    src.up_axis = Some(2);
+    src.meters_per_unit = Some(0.01);
+    let frame = rig_ir::encode_frame(&rig).unwrap();
+    let (code, err, _) = run(&d, &frame, &["-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    let text = std::fs::read_to_string(d.join("out.dae")).unwrap();
+    assert!(text.contains("<up_axis>Z_UP</up_axis>"), "declared z up");
+    assert!(text.contains(r#"<unit name="centimeter" meter="0.01" />"#), "declared cm");
+    let (code, err, _) = run(&d, &frame, &["-q", "--up-axis", "y", "--unit-meter", "1"]);
+    assert_eq!(code, Some(0), "{err}");
+    let text = std::fs::read_to_string(d.join("out.dae")).unwrap();
+    assert!(text.contains("<up_axis>Y_UP</up_axis>"));
+    assert!(text.contains(r#"<unit name="meter" meter="1" />"#));
+    std::fs::remove_dir_all(&d).unwrap();
+}

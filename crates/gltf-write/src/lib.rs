@@ -52,6 +52,17 @@ impl Default for Options {
     }
 }
 
+impl Options {
+    /// The defaults, with the up axis and unit the mesh file declared (glTF, COLLADA).
+    pub fn for_mesh(src: &rig_ir::SourceMesh) -> Options {
+        Options {
+            up_axis: src.up_axis.and_then(UpAxis::from_index).unwrap_or(UpAxis::Y),
+            unit_meter: src.meters_per_unit.unwrap_or(1.0),
+            ..Default::default()
+        }
+    }
+}
+
 /// Why a file could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -91,3 +91,25 @@ fn bad_frames_and_options_are_refused_without_output() {
     assert!(left_over(&d).is_empty(), "{:?}", left_over(&d));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A rig whose mesh file declared z up in centimetres is turned and scaled by default.
+#[test]
+fn the_mesh_files_up_axis_and_unit_are_the_default() {
+    let d = tmp("declared");
+    let mut rig = common::rig_of(&fixture("bob_small.ply"));
+    let src = &mut rig.skeleton.contracted.graph.source;
+    src.up_axis = Some(2);
+    src.meters_per_unit = Some(0.01);
+    let frame = rig_ir::encode_frame(&rig).unwrap();
+    let (code, err, _) = run(&d, &frame, &["-q"], "out.glb");
+    assert_eq!(code, Some(0), "{err}");
+    let got = std::fs::read(d.join("out.glb")).unwrap();
+    let want = gltf_write::Options {
+        up_axis: rig_geom::UpAxis::Z,
+        unit_meter: 0.01,
+        ..Default::default()
+    };
+    assert_eq!(got, common::glb_of(&rig, &want));
+    assert_ne!(got, common::glb_of(&rig, &Default::default()));
+    std::fs::remove_dir_all(&d).unwrap();
+}

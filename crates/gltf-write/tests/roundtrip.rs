@@ -193,3 +193,37 @@ fn mesh_io_reads_a_written_glb_back_as_the_users_mesh() {
         }
     }
 }
+
+/// A mesh whose file says it is z-up (COLLADA's `<up_axis>`) rigs exactly like the same
+/// mesh y-up: skeletonize finds the ground along z, and the writer turns the model to
+/// glTF's +y, so both `.glb` files hold the same joints and vertices.
+#[test]
+fn a_z_up_file_rigs_like_its_y_up_original() {
+    let rig_of_source = |s: rig_ir::SourceMesh| {
+        let graph = mesh_graph::run(s, &Default::default()).unwrap();
+        let contracted = contract::run(graph, &Default::default()).unwrap();
+        let skeleton = skeletonize::run(contracted, &Default::default()).unwrap();
+        skinweights::run(skeleton, &Default::default()).unwrap()
+    };
+    let y = mesh_io::load_path(&fixture("hand_lowres.obj"), None).unwrap();
+    let mut z = y.clone();
+    // glTF's turn for z up maps (x, y, z) to (x, z, −y); its inverse is (x, −z, y).
+    z.positions = y.positions.iter().map(|&[a, b, c]| [a, -c, b]).collect();
+    z.up_axis = Some(2);
+    let (rig_y, rig_z) = (rig_of_source(y), rig_of_source(z));
+    let glb = |rig: &rig_ir::Rig| {
+        let src = &rig.skeleton.contracted.graph.source;
+        common::glb_of(rig, &Options::for_mesh(src))
+    };
+    let (a, b) = (common::read_back(&glb(&rig_y)), common::read_back(&glb(&rig_z)));
+    assert_eq!(a.joint_names, b.joint_names);
+    assert_eq!(a.parents, b.parents);
+    assert!(a.joint_names.len() >= 10);
+    let close = |p: &[f64], q: &[f64]| p.iter().zip(q).all(|(x, y)| (x - y).abs() < 1e-6);
+    for (p, q) in a.scene_frames.iter().zip(&b.scene_frames) {
+        assert!((0..3).all(|r| close(&p[r], &q[r])), "{p:?} vs {q:?}");
+    }
+    for (p, q) in a.positions.iter().zip(&b.positions) {
+        assert!(close(p, q), "{p:?} vs {q:?}");
+    }
+}

@@ -116,6 +116,9 @@ fn rigged_gltf_sources_read_as_their_bind_objs() {
         };
         let want = mesh_io::load_path(&obj_path, None).unwrap();
         assert_eq!(mesh.format, if gltf.ends_with(".dae") { "dae" } else { "gltf" });
+        // glTF is y-up metres; riggedSimple.dae says Z_UP, 1 m.
+        assert_eq!(mesh.up_axis, Some(if gltf.ends_with(".dae") { 2 } else { 1 }), "{gltf}");
+        assert_eq!(mesh.meters_per_unit, Some(1.0), "{gltf}");
         assert_eq!(mesh.positions.len(), want.positions.len(), "{gltf}");
         assert_eq!(mesh.triangles.len(), want.triangles.len(), "{gltf}");
         let scale = rig_geom_diag(&want.positions);

@@ -638,6 +638,25 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
         mesh.uvs.clear();
     }
     mesh.polygons = counts;
+    let asset = root.children().find(|c| c.has_tag_name("asset"));
+    mesh.up_axis = match asset
+        .and_then(|a| a.children().find(|c| c.has_tag_name("up_axis")))
+        .and_then(|u| u.text())
+        .map(str::trim)
+    {
+        Some("X_UP") => Some(0),
+        Some("Z_UP") => Some(2),
+        // COLLADA's default, stated or not.
+        _ => Some(1),
+    };
+    mesh.meters_per_unit = Some(
+        asset
+            .and_then(|a| a.children().find(|c| c.has_tag_name("unit")))
+            .and_then(|u| u.attribute("meter"))
+            .and_then(|m| m.trim().parse::<f64>().ok())
+            .filter(|m| m.is_finite() && *m > 0.0)
+            .unwrap_or(1.0),
+    );
     Ok(mesh)
 }
 

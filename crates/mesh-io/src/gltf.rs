@@ -669,6 +669,9 @@ pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadE
         normal_corners: if all_normals { normal_corners } else { Vec::new() },
         uv_corners: if all_uvs { uv_corners } else { Vec::new() },
         polygons: PolygonCounts { triangles: n_tris, quads: 0, ngons: 0 },
+        // glTF is y-up and in metres by definition.
+        up_axis: Some(1),
+        meters_per_unit: Some(1.0),
     })
 }
 

@@ -12,6 +12,16 @@ pub enum UpAxis {
 }
 
 impl UpAxis {
+    /// 0 → x, 1 → y, 2 → z.
+    pub fn from_index(i: u8) -> Option<UpAxis> {
+        match i {
+            0 => Some(UpAxis::X),
+            1 => Some(UpAxis::Y),
+            2 => Some(UpAxis::Z),
+            _ => None,
+        }
+    }
+
     pub fn vector(self) -> Vec3 {
         match self {
             UpAxis::X => [1.0, 0.0, 0.0],
@@ -34,15 +44,16 @@ impl UpAxis {
 /// Every joint's bind frame in the user's coordinates (rotation from [`bone_frames`],
 /// translation = the joint's position): local +y along the bone, the roll from `up` — and,
 /// for bones along `up`, from the forward direction: `mirror_normal × up` where the
-/// skeleton was made mirror-symmetric, else the axis after `up` (z for y up, x for z up,
-/// y for x up).
+/// skeleton was made mirror-symmetric, else glTF's +z as seen from the model's own axes
+/// (+z for y or x up, −y for z up: the axis [`UpAxis::to_y_up`] turns onto +z), so the
+/// same model gets the same frames whichever way up its file is.
 pub fn bind_frames(
     positions: &[Vec3],
     parents: &[Option<u32>],
     up: Vec3,
     mirror_normal: Option<Vec3>,
 ) -> Vec<Mat4> {
-    let fallback = [up[2], up[0], up[1]];
+    let fallback = if up[2].abs() > 0.5 { [0.0, -up[2].signum(), 0.0] } else { [0.0, 0.0, 1.0] };
     let forward = mirror_normal
         .map(|n| cross(n, up))
         .filter(|f| norm(*f) > 1e-6)

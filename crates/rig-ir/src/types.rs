@@ -12,7 +12,7 @@ use crate::Real;
 pub struct SourceMesh {
     /// File stem of the input, used to name exported objects.
     pub name: String,
-    /// Which reader produced it (`obj`, `off`, `ply`, `stl`).
+    /// Which reader produced it (`obj`, `off`, `ply`, `stl`, `gltf`, `dae`).
     pub format: String,
     /// `#V × 3`, the user's units.
     pub positions: Vec<[Real; 3]>,
@@ -24,6 +24,11 @@ pub struct SourceMesh {
     pub uv_corners: Vec<[u32; 3]>,
     /// How the file's faces were shaped before triangulation.
     pub polygons: PolygonCounts,
+    /// The up axis the file declares (0 x, 1 y, 2 z): glTF's y, COLLADA's `<up_axis>`;
+    /// `None` for formats that cannot say (OBJ, OFF, PLY, STL).
+    pub up_axis: Option<u8>,
+    /// Metres per unit the file declares (glTF: 1; COLLADA: `<unit meter>`).
+    pub meters_per_unit: Option<Real>,
 }
 
 /// Face shapes as found in the input file.

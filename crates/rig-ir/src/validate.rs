@@ -19,7 +19,9 @@ pub enum ValidationError {
     LengthMismatch { what: &'static str, got: usize, expected: usize },
     #[error("edge {index} ({a}, {b}) is not ordered a < b, or not sorted and unique")]
     BadEdge { index: usize, a: u32, b: u32 },
-    #[error("normalisation scale {0} is not a positive finite number")]
+    #[error("up axis {0} is not 0, 1 or 2")]
+    BadAxis(u8),
+    #[error("scale {0} is not a positive finite number")]
     BadScale(Real),
     #[error("mesh has no triangles")]
     NoTriangles,
@@ -106,6 +108,12 @@ impl Validate for SourceMesh {
         let n = self.triangles.len();
         corners("source normal corners", &self.normal_corners, n, "normal", self.normals.len())?;
         corners("source uv corners", &self.uv_corners, n, "uv", self.uvs.len())?;
+        if self.up_axis.is_some_and(|a| a > 2) {
+            return Err(ValidationError::BadAxis(self.up_axis.unwrap_or(0)));
+        }
+        if let Some(m) = self.meters_per_unit.filter(|m| !(m.is_finite() && *m > 0.0)) {
+            return Err(ValidationError::BadScale(m));
+        }
         Ok(())
     }
 }

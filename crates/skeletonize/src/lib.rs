@@ -62,7 +62,8 @@ pub enum RootRule {
 pub struct Options {
     pub root: RootRule,
     /// The model's up axis (0 = x, 1 = y, 2 = z): where "the ground" is for the root.
-    pub up_axis: usize,
+    /// `None`: the axis the mesh file declares (glTF, COLLADA), else y.
+    pub up_axis: Option<usize>,
     /// Make the skeleton mirror-symmetric when the mesh's mirror plane has a residual of at
     /// most this fraction of the diagonal (0: never). The posed horse_v1987 has 0.034;
     /// smpl_man 0.0012, decimated_knight 0.0027, the elephant and test_animation 0.0002.
@@ -113,7 +114,7 @@ impl Default for Options {
     fn default() -> Options {
         Options {
             root: RootRule::Centre,
-            up_axis: 1,
+            up_axis: None,
             symmetry: 0.005,
             spine_segment: 0.06,
             sockets: true,
@@ -143,6 +144,10 @@ pub enum Error {
 
 /// Runs stage 3.
 pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error> {
+    let up_axis = options
+        .up_axis
+        .unwrap_or_else(|| contracted.graph.source.up_axis.map_or(1, usize::from))
+        .min(2);
     for (name, value) in [
         ("short-edge-ratio", options.short_edge_ratio),
         ("w-shape", options.w_shape),
@@ -232,7 +237,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         RootRule::Volume => heaviest,
         RootRule::Centre => {
             let adj = tree::adjacency(&nodes.parent, &nodes.removed);
-            let up = options.up_axis;
+            let up = up_axis;
             let low: Vec<Real> = nodes
                 .members
                 .iter()
@@ -355,7 +360,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         let body = subdivide::Body {
             orig,
             norm: g.normalization,
-            up: options.up_axis,
+            up: up_axis,
             place: &place,
             inside: &everywhere,
         };
@@ -411,7 +416,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         let body = subdivide::Body {
             orig,
             norm: g.normalization,
-            up: options.up_axis,
+            up: up_axis,
             place: &place,
             inside: &is_in,
         };
@@ -447,9 +452,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     }
     let mut joint_of_vertex = vec![0u32; n];
     let sides = match plane.filter(|_| !mirror_pairs.is_empty()) {
-        Some(p) => {
-            symmetry::side_names(&joints, &mirror_pairs, &p, g.normalization, options.up_axis)
-        }
+        Some(p) => symmetry::side_names(&joints, &mirror_pairs, &p, g.normalization, up_axis),
         None => vec![""; joints.len()],
     };
     let base: Vec<usize> = {

@@ -41,15 +41,18 @@ struct Cli {
         allow_negative_numbers = true
     )]
     demo_degrees: f64,
-    /// The mesh's up axis, written as <up_axis> (the data is never rotated).
-    #[arg(long, value_enum, value_name = "AXIS", default_value_t = Up::Y)]
-    up_axis: Up,
-    /// Metres per unit of the mesh's coordinates, written as <unit>.
-    #[arg(long, value_name = "METERS", default_value_t = 1.0)]
-    unit_meter: f64,
-    /// Name of that unit.
-    #[arg(long, value_name = "NAME", default_value = "meter")]
-    unit_name: String,
+    /// The mesh's up axis, written as <up_axis> (the data is never rotated) [default: the
+    /// axis the mesh file declared (glTF, COLLADA), else y].
+    #[arg(long, value_enum, value_name = "AXIS")]
+    up_axis: Option<Up>,
+    /// Metres per unit of the mesh's coordinates, written as <unit> [default: what the
+    /// mesh file declared (glTF, COLLADA), else 1].
+    #[arg(long, value_name = "METERS")]
+    unit_meter: Option<f64>,
+    /// Name of that unit [default: meter, centimeter, millimeter, inch or foot by the
+    /// number of metres, else unit].
+    #[arg(long, value_name = "NAME")]
+    unit_name: Option<String>,
     /// Timestamp for <created>/<modified> [RFC 3339, e.g. 2026-12-13T10:00:00Z]. Default:
     /// $SOURCE_DATE_EPOCH if set, else 1970-01-01T00:00:00Z, so the same input always
     /// gives the same bytes.
@@ -138,20 +141,23 @@ fn run(cli: Cli) -> Result<(), CliError> {
         },
         (None, Err(_)) => collada_write::DEFAULT_CREATED.to_string(),
     };
+    let rig: Rig = stage_cli::read_frame(path)?;
+    let declared = Options::for_mesh(&rig.skeleton.contracted.graph.source);
+    let unit_meter = cli.unit_meter.unwrap_or(declared.unit_meter);
     let options = Options {
         version: cli.version,
         demo_animation: cli.demo_animation,
         demo_degrees: cli.demo_degrees,
         created,
-        unit_name: cli.unit_name,
-        unit_meter: cli.unit_meter,
+        unit_name: cli.unit_name.unwrap_or_else(|| collada_write::unit_name_for(unit_meter).into()),
+        unit_meter,
         up_axis: match cli.up_axis {
-            Up::X => UpAxis::X,
-            Up::Y => UpAxis::Y,
-            Up::Z => UpAxis::Z,
+            Some(Up::X) => UpAxis::X,
+            Some(Up::Y) => UpAxis::Y,
+            Some(Up::Z) => UpAxis::Z,
+            None => declared.up_axis,
         },
     };
-    let rig: Rig = stage_cli::read_frame(path)?;
     let write = |w: &mut dyn Write| {
         collada_write::write_document(&rig, &options, w).map_err(std::io::Error::other)
     };

@@ -56,12 +56,14 @@ struct Cli {
         allow_negative_numbers = true
     )]
     demo_degrees: f64,
-    /// The mesh's up axis; the model is turned so that it is +y in the file.
-    #[arg(long, value_enum, value_name = "AXIS", default_value_t = Up::Y)]
-    up_axis: Up,
-    /// Metres per unit of the mesh's coordinates; the model is scaled to metres.
-    #[arg(long, value_name = "METERS", default_value_t = 1.0)]
-    unit_meter: f64,
+    /// The mesh's up axis; the model is turned so that it is +y in the file [default: the
+    /// axis the mesh file declared (glTF, COLLADA), else y].
+    #[arg(long, value_enum, value_name = "AXIS")]
+    up_axis: Option<Up>,
+    /// Metres per unit of the mesh's coordinates; the model is scaled to metres [default:
+    /// what the mesh file declared (glTF, COLLADA), else 1].
+    #[arg(long, value_name = "METERS")]
+    unit_meter: Option<f64>,
     /// Print the version of gltf-write.
     #[arg(short = 'V', long = "tool-version", action = clap::ArgAction::Version)]
     tool_version: Option<bool>,
@@ -69,8 +71,8 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if !(cli.unit_meter.is_finite() && cli.unit_meter > 0.0) {
-        eprintln!("gltf-write: error: --unit-meter {}: must be a positive number", cli.unit_meter);
+    if let Some(m) = cli.unit_meter.filter(|m| !(m.is_finite() && *m > 0.0)) {
+        eprintln!("gltf-write: error: --unit-meter {m}: must be a positive number");
         return ExitCode::from(2);
     }
     if !cli.demo_degrees.is_finite() {
@@ -108,17 +110,20 @@ fn run(cli: Cli) -> Result<(), CliError> {
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
     let format = cli.format.unwrap_or(if by_name { Format::Gltf } else { Format::Glb });
+    let rig: Rig = stage_cli::read_frame(path)?;
+    let src = &rig.skeleton.contracted.graph.source;
+    let declared = Options::for_mesh(src);
     let options = Options {
         demo_animation: cli.demo_animation,
         demo_degrees: cli.demo_degrees,
         up_axis: match cli.up_axis {
-            Up::X => UpAxis::X,
-            Up::Y => UpAxis::Y,
-            Up::Z => UpAxis::Z,
+            Some(Up::X) => UpAxis::X,
+            Some(Up::Y) => UpAxis::Y,
+            Some(Up::Z) => UpAxis::Z,
+            None => declared.up_axis,
         },
-        unit_meter: cli.unit_meter,
+        unit_meter: cli.unit_meter.unwrap_or(declared.unit_meter),
     };
-    let rig: Rig = stage_cli::read_frame(path)?;
     let doc = gltf_write::build(&rig, &options).map_err(|e| CliError::about(&shown, &e))?;
     let bytes = match (format, out) {
         (Format::Gltf, Some(out)) => {

@@ -79,6 +79,31 @@ fn run(cli: Cli) -> Result<(), CliError> {
         source.triangles.len(),
         source.format
     ));
+    let axis = |a: u8| ["x", "y", "z"].get(usize::from(a)).copied().unwrap_or("?");
+    match (source.up_axis, source.meters_per_unit) {
+        (Some(a), m) => log.info(format_args!(
+            "the file says: {} up, {} m per unit; skeletonize and the writers use that unless told otherwise",
+            axis(a),
+            m.unwrap_or(1.0)
+        )),
+        (None, _) => {
+            // The file cannot say; a model much taller along z than along y is probably z-up.
+            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+            for p in &source.positions {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+            let ext: Vec<f64> = (0..3).map(|k| hi[k] - lo[k]).collect();
+            if ext[2] > 1.5 * ext[1] && ext[2] >= ext[0] {
+                log.info(format_args!(
+                    "hint: the model is longest along z ({:.1}x its y extent); if z is its up axis, pass --up-axis z to skeletonize and the writer",
+                    ext[2] / ext[1].max(f64::MIN_POSITIVE)
+                ));
+            }
+        }
+    }
     let options = mesh_graph::Options {
         weld_tolerance: cli.weld_tolerance,
         spurious_local_ratio: cli.spurious_local_ratio,

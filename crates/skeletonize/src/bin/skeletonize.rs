@@ -37,9 +37,10 @@ struct Cli {
     /// Where the root goes.
     #[arg(long, value_enum, default_value_t = Root::Centre)]
     root: Root,
-    /// The model's up axis (where the ground is, for the root; which side is left).
-    #[arg(long, value_enum, default_value_t = Axis::Y)]
-    up_axis: Axis,
+    /// The model's up axis (where the ground is, for the root; which side is left)
+    /// [default: the axis the mesh file declares (glTF, COLLADA), else y].
+    #[arg(long, value_enum)]
+    up_axis: Option<Axis>,
     /// Make the skeleton mirror-symmetric (paired limbs mirrored, named `_L`/`_R`) when the
     /// mesh's mirror plane has a residual of at most TOL × its diagonal.
     #[arg(long, value_name = "TOL", default_value_t = skeletonize::Options::default().symmetry)]
@@ -112,7 +113,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Root::Centre => skeletonize::RootRule::Centre,
             Root::Volume => skeletonize::RootRule::Volume,
         },
-        up_axis: cli.up_axis as usize,
+        up_axis: cli.up_axis.map(|a| a as usize),
         symmetry: if cli.no_symmetry { 0.0 } else { cli.symmetry },
         spine_segment: cli.spine_segment,
         sockets: !cli.no_sockets,

@@ -402,3 +402,193 @@ fn hostile_collada_documents_are_refused_cleanly() {
     assert_rejected(&d, "loop.dae", looped.as_bytes(), "an <instance_node> loop?");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Whether CI said Blender must be there (it drives the glTF/COLLADA importer checks).
+fn blender_required() -> bool {
+    ["CHECK_GLTF_REQUIRE", "CHECK_DAE_REQUIRE"]
+        .iter()
+        .any(|v| std::env::var(v).is_ok_and(|s| s.split(',').any(|c| c.trim() == "blender")))
+}
+
+/// FBX files Blender 3.4 exports from two fixtures (binary FBX 7.4, in centimetres with
+/// a 100× node scale, y up) read with the fixtures' counts, polygon shapes and points.
+#[test]
+fn fbx_files_exported_by_blender_read_as_their_meshes() {
+    let blender = std::env::var_os("BLENDER").unwrap_or_else(|| "blender".into());
+    let found = Command::new(&blender).arg("--version").output().is_ok_and(|o| o.status.success());
+    if !found {
+        assert!(!blender_required(), "Blender is required (CHECK_*_REQUIRE) but not found");
+        eprintln!("blender not found: skipping");
+        return;
+    }
+    let d = tmpdir("fbx");
+    let script = d.join("to_fbx.py");
+    std::fs::write(
+        &script,
+        r#"import bpy, sys
+args = sys.argv[sys.argv.index("--") + 1:]
+for src, dst in zip(args[::2], args[1::2]):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.import_scene.obj(filepath=src)
+    bpy.ops.export_scene.fbx(filepath=dst, axis_forward='-Z', axis_up='Y')
+"#,
+    )
+    .unwrap();
+    let meshes = ["spot_control_mesh.obj", "cat_lowres.obj"];
+    let mut cmd = Command::new(&blender);
+    cmd.args(["-b", "--factory-startup", "--python"]).arg(&script).arg("--");
+    for m in meshes {
+        cmd.arg(test_data::fixture(m)).arg(d.join(m).with_extension("fbx"));
+    }
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "blender: {}", String::from_utf8_lossy(&o.stderr));
+    for m in meshes {
+        let fbx = d.join(m).with_extension("fbx");
+        let mesh = mesh_io::load_path(&fbx, None).unwrap();
+        let want = mesh_io::load_path(&test_data::fixture(m), None).unwrap();
+        assert_eq!(mesh.format, "fbx");
+        assert_eq!(mesh.triangles.len(), want.triangles.len(), "{m}");
+        assert_eq!(mesh.positions.len(), want.positions.len(), "{m}");
+        assert_eq!(mesh.polygons, want.polygons, "{m}");
+        assert_eq!(mesh.uv_corners.is_empty(), want.uv_corners.is_empty(), "{m}");
+        assert_eq!((mesh.up_axis, mesh.meters_per_unit), (Some(1), Some(0.01)), "{m}");
+        // Blender renumbers the vertices: compare the sorted points, in metres.
+        let sorted = |ps: Vec<[f64; 3]>| {
+            let mut ps = ps;
+            ps.sort_by(|a, b| {
+                a.iter().zip(b).fold(std::cmp::Ordering::Equal, |o, (x, y)| o.then(x.total_cmp(y)))
+            });
+            ps
+        };
+        let got = sorted(mesh.positions.iter().map(|p| p.map(|x| 0.01 * x)).collect());
+        let want_pts = sorted(want.positions.clone());
+        let tol = 1e-5 * rig_geom_diag(&want.positions);
+        let worst = got
+            .iter()
+            .zip(&want_pts)
+            .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        assert!(worst <= tol, "{m}: points differ by up to {worst}");
+        // And it rigs: the whole graph stage accepts it as one piece.
+        let g = mesh_graph::run(mesh, &Default::default()).unwrap();
+        assert_eq!(g.report.graph_components_after, 1, "{m}");
+    }
+    // A truncated copy and garbage after the magic: one line, exit 1, no output.
+    let bytes = std::fs::read(d.join("cat_lowres.fbx")).unwrap();
+    assert_rejected(&d, "cut.fbx", &bytes[..bytes.len() / 2], "FBX: ");
+    let mut bad = b"Kaydara FBX Binary  \0".to_vec();
+    bad.extend_from_slice(&[0xff; 200]);
+    assert_rejected(&d, "bad.fbx", &bad, "FBX: ");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// An ASCII FBX (hand-written: a tetrahedron, z up, in metres).
+#[test]
+fn an_ascii_fbx_reads_with_its_axes() {
+    let text = r#"; FBX 7.3.0 project file
+FBXHeaderExtension:  {
+	FBXHeaderVersion: 1003
+	FBXVersion: 7300
+}
+GlobalSettings:  {
+	Version: 1000
+	Properties70:  {
+		P: "UpAxis", "int", "Integer", "",2
+		P: "UpAxisSign", "int", "Integer", "",1
+		P: "FrontAxis", "int", "Integer", "",1
+		P: "FrontAxisSign", "int", "Integer", "",-1
+		P: "CoordAxis", "int", "Integer", "",0
+		P: "CoordAxisSign", "int", "Integer", "",1
+		P: "UnitScaleFactor", "double", "Number", "",100
+	}
+}
+Objects:  {
+	Geometry: 1000, "Geometry::tet", "Mesh" {
+		Vertices: *12 {
+			a: 0,0,0,1,0,0,0,1,0,0,0,1
+		}
+		PolygonVertexIndex: *12 {
+			a: 0,2,-2,0,1,-4,0,3,-3,1,2,-4
+		}
+	}
+	Model: 2000, "Model::tet", "Mesh" {
+		Version: 232
+	}
+}
+Connections:  {
+	C: "OO",2000,0
+	C: "OO",1000,2000
+}
+"#;
+    let m = mesh_io::load_bytes(text.as_bytes(), "tet", None, None).unwrap();
+    assert_eq!(m.format, "fbx");
+    assert_eq!(m.positions, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+    assert_eq!(m.triangles, [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]);
+    assert_eq!((m.up_axis, m.meters_per_unit), (Some(2), Some(1.0)));
+}
+
+/// `--object NAME` rigs one object of a file: an OBJ group, a glTF node; positions keep
+/// the file's order; `--report` lists the objects; an unknown name lists them too.
+#[test]
+fn one_object_of_a_scene_can_be_picked() {
+    let obj = "o tet\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n\
+               o box\nv 5 0 0\nv 6 0 0\nv 6 1 0\nv 5 1 0\nv 5 0 1\nv 6 0 1\nv 6 1 1\nv 5 1 1\n\
+               f 5 8 7 6\nf 9 10 11 12\nf 5 6 10 9\nf 6 7 11 10\nf 7 8 12 11\nf 8 5 9 12\n";
+    let scene = mesh_io::load_scene(obj.as_bytes(), "two", None, None, None).unwrap();
+    let names: Vec<(&str, usize)> =
+        scene.objects.iter().map(|o| (o.name.as_str(), o.triangles.len())).collect();
+    assert_eq!(names, [("tet", 4), ("box", 12)]);
+    let boxed = scene.clone().only("box").unwrap();
+    assert_eq!(boxed.triangles.len(), 12);
+    assert_eq!(boxed.positions.len(), 8);
+    assert_eq!(boxed.positions[0], [5.0, 0.0, 0.0]);
+    assert_eq!(boxed.positions[7], [5.0, 1.0, 1.0]);
+    assert!(boxed.triangles.iter().flatten().all(|&v| v < 8));
+    assert_eq!(scene.clone().only("tet").unwrap().positions.len(), 4);
+    let e = scene.only("cone").unwrap_err().to_string();
+    assert!(e.contains(r#"no object called "cone" (the file has: tet, box)"#), "{e}");
+
+    // glTF: the same mesh under two named nodes, one moved.
+    let doc = triangle(|d| {
+        d["scenes"][0]["nodes"] = serde_json::json!([0, 1]);
+        d["nodes"] = serde_json::json!([
+            {"name": "left", "mesh": 0},
+            {"name": "right", "mesh": 0, "translation": [3, 0, 0]}
+        ]);
+    });
+    let scene = mesh_io::load_scene(&doc, "t", None, None, None).unwrap();
+    assert_eq!(scene.objects.len(), 2);
+    let right = scene.only("right").unwrap();
+    assert_eq!(right.positions, [[3.0, 0.0, 0.0], [4.0, 0.0, 0.0], [3.0, 1.0, 0.0]]);
+
+    // The binary: --report lists, --object picks, an unknown name fails naming the file.
+    let d = tmpdir("object");
+    let input = d.join("two.obj");
+    std::fs::write(&input, obj).unwrap();
+    let out = d.join("box.graph");
+    let o = Command::new(env!("CARGO_BIN_EXE_mesh-graph"))
+        .arg(&input)
+        .args(["--object", "box", "--report", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("holds 2 objects") && err.contains(r#""box": 12 triangles"#), "{err}");
+    let g: rig_ir::MeshGraph = rig_ir::decode_payload(&std::fs::read(&out).unwrap()).unwrap();
+    assert_eq!(g.source.triangles.len(), 12);
+    assert_eq!(g.source.name, "two-box");
+    std::fs::remove_file(&out).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_mesh-graph"))
+        .arg(&input)
+        .args(["--object", "cone", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("two.obj") && err.contains("no object called \"cone\""), "{err}");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -455,7 +455,9 @@ impl<'a, 'i> Reader<'a, 'i> {
     }
 }
 
-pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
+/// The mesh, and where each instance's triangles start (named by its node, else its
+/// geometry).
+pub(crate) fn read(bytes: &[u8]) -> Result<(SourceMesh, Vec<(String, usize)>), LoadError> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| err(format!("not UTF-8 text (byte {})", e.valid_up_to())))?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -480,7 +482,7 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
     let reader = Reader { by_id };
 
     // What to draw: (geometry node, world matrix).
-    let mut draws: Vec<(Node, Mat)> = Vec::new();
+    let mut draws: Vec<(Node, Mat, Option<&str>)> = Vec::new();
     let scene = root
         .children()
         .find(|c| c.has_tag_name("scene"))
@@ -517,7 +519,8 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
                         }
                         "instance_geometry" => {
                             let url = c.attribute("url").unwrap_or("");
-                            draws.push((reader.target(url, "geometry")?, world));
+                            let label = node.attribute("name").or(node.attribute("id"));
+                            draws.push((reader.target(url, "geometry")?, world, label));
                         }
                         "instance_controller" => {
                             let url = c.attribute("url").unwrap_or("");
@@ -543,7 +546,8 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
                                 }
                                 None => IDENTITY,
                             };
-                            draws.push((geo, mul(&world, &bsm)));
+                            let label = node.attribute("name").or(node.attribute("id"));
+                            draws.push((geo, mul(&world, &bsm), label));
                         }
                         _ => {}
                     }
@@ -553,7 +557,7 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
         }
         None => {
             for g in root.descendants().filter(|c| c.has_tag_name("geometry")) {
-                draws.push((g, IDENTITY));
+                draws.push((g, IDENTITY, None));
             }
         }
     }
@@ -564,7 +568,10 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
     let mut normal_corners = Vec::new();
     let mut uv_corners = Vec::new();
     let mut counts = PolygonCounts::default();
-    for (g, world) in &draws {
+    let mut objects = Vec::with_capacity(draws.len());
+    for (g, world, label) in &draws {
+        let gname = g.attribute("name").or(g.attribute("id")).unwrap_or("geometry");
+        objects.push((label.unwrap_or(gname).to_string(), mesh.triangles.len()));
         if !g.has_tag_name("geometry") {
             return Err(err(format!("a geometry reference leads to <{}>", g.tag_name().name())));
         }
@@ -575,47 +582,22 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
         if geo.polygons.is_empty() {
             continue;
         }
-        let det = {
-            let a = |i: usize, j: usize| world[i][j];
-            a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1))
-                - a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0))
-                + a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0))
-        };
-        // Normals by the inverse transpose (the cofactor matrix, sign of the determinant).
-        let cof = |i: usize, j: usize| {
-            let (r0, r1, c0, c1) = ((i + 1) % 3, (i + 2) % 3, (j + 1) % 3, (j + 2) % 3);
-            world[r0][c0] * world[r1][c1] - world[r0][c1] * world[r1][c0]
-        };
-        let sign = if det < 0.0 { -1.0 } else { 1.0 };
+        let place = crate::Placement::new([world[0], world[1], world[2]]);
         let pbase = mesh.positions.len() as u32;
         let nbase = mesh.normals.len() as u32;
         let ubase = mesh.uvs.len() as u32;
         if mesh.positions.len() + geo.positions.len() > u32::MAX as usize / 2 {
             return Err(err("more than 2^31 positions"));
         }
-        mesh.positions.extend(geo.positions.iter().map(|p| {
-            std::array::from_fn(|i| {
-                world[i][0] * p[0] + world[i][1] * p[1] + world[i][2] * p[2] + world[i][3]
-            })
-        }));
-        mesh.normals.extend(geo.normals.iter().map(|n| {
-            let q: [f64; 3] = std::array::from_fn(|i| {
-                sign * (cof(i, 0) * n[0] + cof(i, 1) * n[1] + cof(i, 2) * n[2])
-            });
-            let l = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-            if l > 0.0 {
-                q.map(|x| x / l)
-            } else {
-                q
-            }
-        }));
+        mesh.positions.extend(geo.positions.iter().map(|p| place.point(*p)));
+        mesh.normals.extend(geo.normals.iter().map(|n| place.normal(*n)));
         mesh.uvs.extend_from_slice(&geo.uvs);
         all_normals &= geo.has_normals;
         all_uvs &= geo.has_uvs;
         for poly in &geo.polygons {
             crate::count_polygon(&mut counts, poly.len());
             let mut order: Vec<usize> = (0..poly.len()).collect();
-            if det < 0.0 {
+            if place.mirrors() {
                 order.reverse();
             }
             let ids: Vec<usize> = order;
@@ -657,7 +639,7 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
             .filter(|m| m.is_finite() && *m > 0.0)
             .unwrap_or(1.0),
     );
-    Ok(mesh)
+    Ok((mesh, objects))
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ pub enum LoadError {
     Io(#[source] std::io::Error),
     #[error("file is empty")]
     Empty,
-    #[error("not a mesh file this tool reads (OBJ, OFF, PLY, STL, glTF/GLB, COLLADA, optionally gzipped); use --format to force one")]
+    #[error("not a mesh file this tool reads (OBJ, OFF, PLY, STL, glTF/GLB, COLLADA, FBX, optionally gzipped); use --format to force one")]
     UnknownFormat,
     #[error("gzip stream is corrupt: {0}")]
     Gzip(String),
@@ -25,6 +25,10 @@ pub enum LoadError {
     NonFinite { what: &'static str, index: usize, value: [f64; 3] },
     #[error("mesh has no faces ({vertices} vertices): meshrig rigs surfaces, not point clouds")]
     NoFaces { vertices: usize },
+    #[error("no object called {name:?} (the file has: {names})")]
+    NoSuchObject { name: String, names: String },
+    #[error("FBX: {0}")]
+    Fbx(String),
     #[error("COLLADA: {0}")]
     Collada(String),
     #[error("glTF: {0}")]

@@ -227,21 +227,6 @@ fn mul(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
     std::array::from_fn(|i| std::array::from_fn(|j| (0..4).map(|k| a[i][k] * b[k][j]).sum()))
 }
 
-/// The inverse transpose of the 3×3 part (for normals), and its determinant.
-fn normal_matrix(m: &[[f64; 4]; 4]) -> ([[f64; 3]; 3], f64) {
-    let a = |i: usize, j: usize| m[i][j];
-    let cof = |i: usize, j: usize| {
-        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
-        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
-        a(r0, c0) * a(r1, c1) - a(r0, c1) * a(r1, c0)
-    };
-    let det = a(0, 0) * cof(0, 0) + a(0, 1) * cof(0, 1) + a(0, 2) * cof(0, 2);
-    // inverse transpose = cofactor matrix / det; the scale does not matter for normals,
-    // but the sign does.
-    let s = if det < 0.0 { -1.0 } else { 1.0 };
-    (std::array::from_fn(|i| std::array::from_fn(|j| s * cof(i, j))), det)
-}
-
 /// One glTF file being read: its JSON and its buffers.
 struct Doc {
     root: json::Root,
@@ -460,7 +445,12 @@ impl<const N: usize> Dedup<N> {
 /// Compressions whose data this reader cannot decode.
 const UNSUPPORTED: [&str; 2] = ["KHR_draco_mesh_compression", "EXT_meshopt_compression"];
 
-pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadError> {
+/// The mesh, and where each mesh node's triangles start (named by the node, else its
+/// mesh, else `node K`).
+pub(crate) fn read(
+    bytes: &[u8],
+    dir: Option<&Path>,
+) -> Result<(SourceMesh, Vec<(String, usize)>), LoadError> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let (text, bin) = if bytes.starts_with(b"glTF") { glb_chunks(bytes)? } else { (bytes, None) };
     let root: json::Root = serde_json::from_slice(text).map_err(|e| err(format!("JSON: {e}")))?;
@@ -516,6 +506,7 @@ pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadE
     let (mut all_normals, mut all_uvs) = (true, true);
     let mut skipped = 0usize;
     let mut visited = vec![false; n_nodes];
+    let mut objects: Vec<(String, usize)> = Vec::new();
     let identity =
         [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
     let mut stack: Vec<(usize, [[f64; 4]; 4])> =
@@ -533,11 +524,17 @@ pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadE
             stack.push((c.value(), world));
         }
         let Some(m) = node.mesh else { continue };
+        let label = node
+            .name
+            .clone()
+            .or_else(|| root.meshes.get(m.value()).and_then(|x| x.name.clone()))
+            .unwrap_or_else(|| format!("node {k}"));
+        objects.push((label, triangles.len()));
         let mesh = root
             .meshes
             .get(m.value())
             .ok_or_else(|| err(format!("node {k}: mesh {} does not exist", m.value())))?;
-        let (nm, det) = normal_matrix(&world);
+        let place = crate::Placement::new([world[0], world[1], world[2]]);
         for (pi, prim) in mesh.primitives.iter().enumerate() {
             let what = |s: &str| format!("mesh {} primitive {pi} {s}", m.value());
             use json::mesh::Mode;
@@ -561,9 +558,7 @@ pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadE
             let ids: Vec<u32> = pos
                 .chunks(3)
                 .map(|p| {
-                    let q: [f64; 3] = std::array::from_fn(|i| {
-                        world[i][0] * p[0] + world[i][1] * p[1] + world[i][2] * p[2] + world[i][3]
-                    });
+                    let q = place.point([p[0], p[1], p[2]]);
                     if positions.len() >= u32::MAX as usize {
                         return Err(err("more than 2^32 vertices"));
                     }
@@ -579,13 +574,7 @@ pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadE
                     }
                     Some(
                         n.chunks(3)
-                            .map(|v| {
-                                let q: [f64; 3] = std::array::from_fn(|i| {
-                                    nm[i][0] * v[0] + nm[i][1] * v[1] + nm[i][2] * v[2]
-                                });
-                                let l = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-                                normals.id(if l > 0.0 { q.map(|x| x / l) } else { q })
-                            })
+                            .map(|v| normals.id(place.normal([v[0], v[1], v[2]])))
                             .collect::<Vec<u32>>(),
                     )
                 }
@@ -640,7 +629,7 @@ pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadE
                 _ => (1..n.saturating_sub(1)).map(|i| [index[i], index[i + 1], index[0]]).collect(),
             };
             for mut c in corners {
-                if det < 0.0 {
+                if place.mirrors() {
                     c.swap(1, 2);
                 }
                 triangles.push(c.map(|v| ids[v as usize]));
@@ -659,7 +648,7 @@ pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadE
         )));
     }
     let n_tris = triangles.len() as u64;
-    Ok(SourceMesh {
+    let mesh = SourceMesh {
         name: String::new(),
         format: String::new(),
         positions,
@@ -672,7 +661,8 @@ pub(crate) fn read(bytes: &[u8], dir: Option<&Path>) -> Result<SourceMesh, LoadE
         // glTF is y-up and in metres by definition.
         up_axis: Some(1),
         meters_per_unit: Some(1.0),
-    })
+    };
+    Ok((mesh, objects))
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! Mesh readers: OBJ (via tobj), OFF, PLY (ascii, binary little/big endian, face lists of
 //! any size, tristrips), STL (ascii, binary), glTF 2.0 (`.glb`, `.gltf` with its buffers),
-//! COLLADA (`.dae` geometry), each optionally gzip-compressed (detected by magic bytes). All produce one [`SourceMesh`]: positions in the file's order and units,
+//! COLLADA (`.dae` geometry), FBX (binary, ASCII; via ufbx), each optionally
+//! gzip-compressed (detected by magic bytes). All produce one [`SourceMesh`]: positions in the file's order and units,
 //! polygons fan-triangulated, normals and UVs with their own corner indices.
 //!
 //! Readers never trust a size in a file: element counts are checked against the bytes
@@ -8,6 +9,7 @@
 
 mod dae;
 mod error;
+mod fbx;
 mod gltf;
 mod obj;
 mod off;
@@ -29,6 +31,7 @@ pub enum Format {
     Stl,
     Gltf,
     Dae,
+    Fbx,
 }
 
 impl Format {
@@ -40,6 +43,7 @@ impl Format {
             Format::Stl => "stl",
             Format::Gltf => "gltf",
             Format::Dae => "dae",
+            Format::Fbx => "fbx",
         }
     }
 
@@ -51,6 +55,7 @@ impl Format {
             "stl" => Some(Format::Stl),
             "gltf" | "glb" => Some(Format::Gltf),
             "dae" => Some(Format::Dae),
+            "fbx" => Some(Format::Fbx),
             _ => None,
         }
     }
@@ -86,6 +91,100 @@ pub fn load_bytes_in(
     force: Option<Format>,
     dir: Option<&Path>,
 ) -> Result<SourceMesh, LoadError> {
+    load_scene(bytes, name, hint, force, dir).map(|s| s.mesh)
+}
+
+/// A named part of a file: an OBJ `o`/`g` group, a glTF/FBX mesh node, a COLLADA
+/// instance; its triangles are `mesh.triangles[triangles]`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Object {
+    pub name: String,
+    pub triangles: std::ops::Range<usize>,
+}
+
+/// A whole file: every object as one mesh, and where each object is in it.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub mesh: SourceMesh,
+    pub objects: Vec<Object>,
+}
+
+impl Scene {
+    /// Only the objects called `name` (all of them if several share it): their triangles,
+    /// and the positions, normals and UVs those use, each kept in the file's order.
+    pub fn only(self, name: &str) -> Result<SourceMesh, LoadError> {
+        let picked: Vec<&Object> = self.objects.iter().filter(|o| o.name == name).collect();
+        if picked.is_empty() {
+            let mut names: Vec<&str> = self.objects.iter().map(|o| o.name.as_str()).collect();
+            names.dedup();
+            let more = if names.len() > 12 {
+                format!(" and {} more", names.len() - 12)
+            } else {
+                String::new()
+            };
+            names.truncate(12);
+            return Err(LoadError::NoSuchObject {
+                name: name.to_string(),
+                names: format!("{}{more}", names.join(", ")),
+            });
+        }
+        let m = self.mesh;
+        let keep: Vec<usize> = picked.iter().flat_map(|o| o.triangles.clone()).collect();
+        // Old index → new, for the entries the kept triangles use, in the file's order.
+        fn compact<T: Copy>(values: &[T], used: impl Iterator<Item = u32>) -> (Vec<T>, Vec<u32>) {
+            let mut map = vec![u32::MAX; values.len()];
+            for i in used {
+                map[i as usize] = 0;
+            }
+            let mut out = Vec::new();
+            for (i, m) in map.iter_mut().enumerate() {
+                if *m == 0 {
+                    *m = out.len() as u32;
+                    out.push(values[i]);
+                }
+            }
+            (out, map)
+        }
+        let pick =
+            |corners: &[[u32; 3]]| -> Vec<[u32; 3]> { keep.iter().map(|&f| corners[f]).collect() };
+        let triangles = pick(&m.triangles);
+        let (positions, pmap) = compact(&m.positions, triangles.iter().flatten().copied());
+        let normal_corners =
+            if m.normal_corners.is_empty() { Vec::new() } else { pick(&m.normal_corners) };
+        let (normals, nmap) = compact(&m.normals, normal_corners.iter().flatten().copied());
+        let uv_corners = if m.uv_corners.is_empty() { Vec::new() } else { pick(&m.uv_corners) };
+        let (uvs, umap) = compact(&m.uvs, uv_corners.iter().flatten().copied());
+        let remap = |c: Vec<[u32; 3]>, map: &[u32]| -> Vec<[u32; 3]> {
+            c.into_iter().map(|t| t.map(|i| map[i as usize])).collect()
+        };
+        let mut polygons = PolygonCounts { triangles: triangles.len() as u64, quads: 0, ngons: 0 };
+        if keep.len() == m.triangles.len() {
+            polygons = m.polygons;
+        }
+        Ok(SourceMesh {
+            name: format!("{}-{}", m.name, name),
+            format: m.format,
+            positions,
+            normals,
+            uvs,
+            triangles: remap(triangles, &pmap),
+            normal_corners: remap(normal_corners, &nmap),
+            uv_corners: remap(uv_corners, &umap),
+            polygons,
+            up_axis: m.up_axis,
+            meters_per_unit: m.meters_per_unit,
+        })
+    }
+}
+
+/// [`load_bytes_in`], keeping where each object of the file is.
+pub fn load_scene(
+    bytes: &[u8],
+    name: &str,
+    hint: Option<Format>,
+    force: Option<Format>,
+    dir: Option<&Path>,
+) -> Result<Scene, LoadError> {
     if bytes.is_empty() {
         return Err(LoadError::Empty);
     }
@@ -103,18 +202,30 @@ pub fn load_bytes_in(
         Some(f) => f,
         None => detect(bytes, hint)?,
     };
-    let mut mesh = match format {
-        Format::Obj => obj::read(bytes)?,
-        Format::Off => off::read(bytes)?,
-        Format::Ply => ply::read(bytes)?,
-        Format::Stl => stl::read(bytes)?,
+    let single = |m: SourceMesh| (m, vec![(name.to_string(), 0)]);
+    let (mut mesh, starts) = match format {
+        Format::Obj => obj::read_objects(bytes)?,
+        Format::Off => single(off::read(bytes)?),
+        Format::Ply => single(ply::read(bytes)?),
+        Format::Stl => single(stl::read(bytes)?),
         Format::Gltf => gltf::read(bytes, dir)?,
         Format::Dae => dae::read(bytes)?,
+        Format::Fbx => fbx::read(bytes)?,
     };
     mesh.name = name.to_string();
     mesh.format = format.name().to_string();
     check(&mesh)?;
-    Ok(mesh)
+    let n = mesh.triangles.len();
+    let objects = starts
+        .iter()
+        .enumerate()
+        .map(|(k, (label, a))| Object {
+            name: label.clone(),
+            triangles: *a..starts.get(k + 1).map_or(n, |s| s.1),
+        })
+        .filter(|o| !o.triangles.is_empty())
+        .collect();
+    Ok(Scene { mesh, objects })
 }
 
 /// Reads a mesh file from disk.
@@ -159,6 +270,9 @@ fn detect(bytes: &[u8], hint: Option<Format>) -> Result<Format, LoadError> {
     let trimmed = text.trim_start();
     if bytes.starts_with(b"ply") {
         return Ok(Format::Ply);
+    }
+    if fbx::looks_like_fbx(bytes) {
+        return Ok(Format::Fbx);
     }
     if dae::looks_like_collada(bytes) {
         return Ok(Format::Dae);
@@ -212,6 +326,64 @@ fn check(mesh: &SourceMesh) -> Result<(), LoadError> {
     // reported rather than passed on).
     use rig_ir::Validate;
     mesh.validate().map_err(|e| LoadError::Inconsistent(e.to_string()))
+}
+
+/// A node's placement of its geometry (an affine map, rows of a 3×4 matrix): points by the
+/// matrix, normals by its inverse transpose (the cofactors, signed by the determinant;
+/// normalised), and whether it mirrors (then faces turn round to keep facing out).
+pub(crate) struct Placement {
+    m: [[f64; 4]; 3],
+    normal: [[f64; 3]; 3],
+    det: f64,
+}
+
+impl Placement {
+    pub(crate) fn new(m: [[f64; 4]; 3]) -> Placement {
+        let cof = |i: usize, j: usize| {
+            let (r0, r1, c0, c1) = ((i + 1) % 3, (i + 2) % 3, (j + 1) % 3, (j + 2) % 3);
+            m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0]
+        };
+        let det = m[0][0] * cof(0, 0) + m[0][1] * cof(0, 1) + m[0][2] * cof(0, 2);
+        let s = if det < 0.0 { -1.0 } else { 1.0 };
+        Placement {
+            m,
+            normal: std::array::from_fn(|i| std::array::from_fn(|j| s * cof(i, j))),
+            det,
+        }
+    }
+
+    pub(crate) fn point(&self, p: [f64; 3]) -> [f64; 3] {
+        let m = &self.m;
+        std::array::from_fn(|i| m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2] + m[i][3])
+    }
+
+    pub(crate) fn normal(&self, n: [f64; 3]) -> [f64; 3] {
+        let c = &self.normal;
+        let q: [f64; 3] = std::array::from_fn(|i| c[i][0] * n[0] + c[i][1] * n[1] + c[i][2] * n[2]);
+        let l = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+        if l > 0.0 {
+            q.map(|x| x / l)
+        } else {
+            q
+        }
+    }
+
+    pub(crate) fn mirrors(&self) -> bool {
+        self.det < 0.0
+    }
+}
+
+/// Normals and UVs are kept only when every triangle has them: a corner list that does not
+/// cover the triangles is dropped with its values.
+pub(crate) fn drop_partial_corners(mesh: &mut SourceMesh) {
+    if mesh.normal_corners.len() != mesh.triangles.len() {
+        mesh.normal_corners.clear();
+        mesh.normals.clear();
+    }
+    if mesh.uv_corners.len() != mesh.triangles.len() {
+        mesh.uv_corners.clear();
+        mesh.uvs.clear();
+    }
 }
 
 /// Fan-triangulates polygon `poly` (indices into the mesh), appending triangles.

@@ -133,7 +133,13 @@ fn prescan(text: &str) -> Result<(), LoadError> {
     Ok(())
 }
 
+#[cfg(test)]
 pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
+    read_objects(bytes).map(|(m, _)| m)
+}
+
+/// The mesh, and where each `o`/`g` object's triangles start.
+pub(crate) fn read_objects(bytes: &[u8]) -> Result<(SourceMesh, Vec<(String, usize)>), LoadError> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         LoadError::Obj(format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to()))
     })?;
@@ -159,7 +165,9 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
         m.mesh.indices.is_empty() || m.mesh.texcoord_indices.len() == m.mesh.indices.len()
     });
     let mut poly = Vec::new();
+    let mut objects = Vec::with_capacity(models.len());
     for model in &models {
+        objects.push((model.name.clone(), mesh.triangles.len()));
         let m = &model.mesh;
         let (p0, n0, t0) =
             (mesh.positions.len() as u32, mesh.normals.len() as u32, mesh.uvs.len() as u32);
@@ -200,16 +208,9 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
             at += a;
         }
     }
-    if mesh.normal_corners.len() != mesh.triangles.len() {
-        mesh.normal_corners.clear();
-        mesh.normals.clear();
-    }
-    if mesh.uv_corners.len() != mesh.triangles.len() {
-        mesh.uv_corners.clear();
-        mesh.uvs.clear();
-    }
+    crate::drop_partial_corners(&mut mesh);
     mesh.polygons = polygons;
-    Ok(mesh)
+    Ok((mesh, objects))
 }
 
 #[cfg(test)]

@@ -16,7 +16,7 @@ struct Cli {
     #[command(flatten)]
     io: IoArgs,
     /// Input format, when the content and file name do not say [obj, off, ply, stl, gltf
-    /// (also .glb), dae].
+    /// (also .glb), dae, fbx].
     #[arg(long, value_name = "FORMAT", value_parser = parse_format)]
     format: Option<mesh_io::Format>,
     /// Weld positions closer than this fraction of the bounding-box diagonal (0: only
@@ -33,7 +33,11 @@ struct Cli {
     /// Keep every mesh edge, spurious or not.
     #[arg(long)]
     keep_spurious: bool,
-    /// Print what was found and repaired to stderr.
+    /// Rig only the object(s) of this name (an OBJ `o`/`g` group, a glTF or FBX mesh node,
+    /// a COLLADA node); `--report` lists them. Default: every object, as one mesh.
+    #[arg(long, value_name = "NAME")]
+    object: Option<String>,
+    /// Print what was found and repaired (and the file's objects) to stderr.
     #[arg(long)]
     report: bool,
     /// Write the report as JSON to this file.
@@ -43,7 +47,7 @@ struct Cli {
 
 fn parse_format(s: &str) -> Result<mesh_io::Format, String> {
     mesh_io::Format::from_name(s)
-        .ok_or_else(|| format!("unknown format `{s}` (obj, off, ply, stl, gltf, dae)"))
+        .ok_or_else(|| format!("unknown format `{s}` (obj, off, ply, stl, gltf, dae, fbx)"))
 }
 
 fn main() -> ExitCode {
@@ -62,7 +66,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Err(_) => "a meshrig frame".to_string(),
         };
         return Err(CliError(format!(
-            "{shown}: this is {what}, not a mesh file; mesh-graph reads OBJ, OFF, PLY, STL, glTF or COLLADA"
+            "{shown}: this is {what}, not a mesh file; mesh-graph reads OBJ, OFF, PLY, STL, glTF, COLLADA or FBX"
         )));
     }
     let (name, hint) = match path {
@@ -70,9 +74,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
         None => ("mesh".to_string(), None),
     };
     let dir = path.map(mesh_io::folder_of);
-    let source = mesh_io::load_bytes_in(&bytes, &name, hint, cli.format, dir)
+    let scene = mesh_io::load_scene(&bytes, &name, hint, cli.format, dir)
         .map_err(|e| CliError::about(&shown, &e))?;
     drop(bytes);
+    if cli.report && scene.objects.len() > 1 {
+        eprintln!("mesh-graph: {shown} holds {} objects:", scene.objects.len());
+        for o in &scene.objects {
+            eprintln!("  {:?}: {} triangles", o.name, o.triangles.len());
+        }
+    }
+    let source = match &cli.object {
+        Some(o) => scene.only(o).map_err(|e| CliError::about(&shown, &e))?,
+        None => scene.mesh,
+    };
     log.info(format_args!(
         "loaded {shown}: {} vertices, {} triangles ({})",
         source.positions.len(),

@@ -80,3 +80,27 @@ fn invalid_options_are_refused() {
     assert_eq!(code, Some(2));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A frame with a finite but absurd coordinate (-4e281: every distance overflows) is
+/// refused when it is read, naming the input, instead of failing later with a message
+/// about the stage's own output.
+#[test]
+fn a_frame_with_an_absurd_coordinate_is_refused_on_reading() {
+    let d = tmp("huge");
+    let m = mesh_io::load_path(&fixture("bob_small.ply"), None).unwrap();
+    let mut g = mesh_graph::run(m, &Default::default()).unwrap();
+    g.welded.positions[3][1] = -4e281;
+    let frame = rig_ir::encode_unvalidated(&g).unwrap();
+    let (code, err, exists) = run(&d, &frame, &["-q"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert_eq!(
+        err.trim(),
+        "contract: error: <stdin>: mesh-graph frame is invalid: welded position 3 has a coordinate beyond ±1e3"
+    );
+    assert!(!exists);
+    // In the user's units the bound is 1e15: a mesh file beyond it is refused by its reader.
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 -4e281 0\nf 1 2 3\n";
+    let e = mesh_io::load_bytes(obj.as_bytes(), "m", None, None).unwrap_err().to_string();
+    assert!(e.contains("vertex 2 is at [0.0, -4e281, 0.0], beyond ±1e15"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

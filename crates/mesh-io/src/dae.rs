@@ -35,15 +35,33 @@ pub(crate) fn looks_like_collada(bytes: &[u8]) -> bool {
     head.trim_start_matches('\u{feff}').trim_start().starts_with('<') && head.contains("<COLLADA")
 }
 
-/// The deepest element nesting of an XML text, by a scan that skips comments, CDATA,
-/// processing instructions, declarations and quoted attribute values; `Err` at the first
-/// element deeper than `limit`.
-pub(crate) fn check_depth(text: &str, limit: usize) -> Result<(), usize> {
+/// Attributes one element may have (COLLADA elements have at most a handful).
+pub const MAX_ATTRIBUTES: usize = 256;
+
+/// Why an XML text was refused before parsing.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum Shape {
+    TooDeep,
+    TooManyAttributes,
+}
+
+/// Scans an XML text (skipping comments, CDATA, processing instructions, declarations
+/// and quoted attribute values) for an element nested deeper than `max_depth` or one with
+/// more than `max_attributes` attributes: roxmltree recurses per level and checks
+/// duplicate attributes pairwise, so both must be bounded before it runs.
+pub(crate) fn check_shape(
+    text: &str,
+    max_depth: usize,
+    max_attributes: usize,
+) -> Result<(), Shape> {
     let b = text.as_bytes();
     let mut depth = 0usize;
     let mut i = 0;
     let skip_to = |i: usize, end: &[u8]| -> usize {
-        b[i..].windows(end.len()).position(|w| w == end).map_or(b.len(), |k| i + k + end.len())
+        b[i.min(b.len())..]
+            .windows(end.len())
+            .position(|w| w == end)
+            .map_or(b.len(), |k| i + k + end.len())
     };
     while i < b.len() {
         if b[i] != b'<' {
@@ -66,10 +84,17 @@ pub(crate) fn check_depth(text: &str, limit: usize) -> Result<(), usize> {
             // A start tag: to its end, past quoted values; `/>` closes it at once.
             let mut j = i + 1;
             let mut quote = None;
+            let mut attributes = 0;
             while j < b.len() {
                 match (quote, b[j]) {
                     (None, q @ (b'"' | b'\'')) => quote = Some(q),
                     (Some(q), c) if c == q => quote = None,
+                    (None, b'=') => {
+                        attributes += 1;
+                        if attributes > max_attributes {
+                            return Err(Shape::TooManyAttributes);
+                        }
+                    }
                     (None, b'>') => break,
                     _ => {}
                 }
@@ -77,14 +102,28 @@ pub(crate) fn check_depth(text: &str, limit: usize) -> Result<(), usize> {
             }
             if !(j > 0 && j < b.len() && b[j - 1] == b'/') {
                 depth += 1;
-                if depth > limit {
-                    return Err(depth);
+                if depth > max_depth {
+                    return Err(Shape::TooDeep);
                 }
             }
             i = j + 1;
         }
     }
     Ok(())
+}
+
+/// Parses XML with the bounds every reader of ours keeps: no DTD (so no entity
+/// expansion), at most [`MAX_DEPTH`] levels and [`MAX_ATTRIBUTES`] attributes per element,
+/// checked before parsing. The error is one line.
+pub fn parse_xml(text: &str) -> Result<roxmltree::Document<'_>, String> {
+    check_shape(text, MAX_DEPTH, MAX_ATTRIBUTES).map_err(|s| match s {
+        Shape::TooDeep => format!("elements nested deeper than {MAX_DEPTH} levels"),
+        Shape::TooManyAttributes => {
+            format!("an element with more than {MAX_ATTRIBUTES} attributes")
+        }
+    })?;
+    let options = roxmltree::ParsingOptions { allow_dtd: false, ..Default::default() };
+    roxmltree::Document::parse_with_options(text, options).map_err(|e| format!("XML: {e}"))
 }
 
 type Mat = [[f64; 4]; 4];
@@ -461,11 +500,7 @@ pub(crate) fn read(bytes: &[u8]) -> Result<(SourceMesh, Vec<(String, usize)>), L
     let text = std::str::from_utf8(bytes)
         .map_err(|e| err(format!("not UTF-8 text (byte {})", e.valid_up_to())))?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    check_depth(text, MAX_DEPTH)
-        .map_err(|_| err(format!("elements nested deeper than {MAX_DEPTH} levels")))?;
-    let options = roxmltree::ParsingOptions { allow_dtd: false, ..Default::default() };
-    let doc = roxmltree::Document::parse_with_options(text, options)
-        .map_err(|e| err(format!("XML: {e}")))?;
+    let doc = parse_xml(text).map_err(err)?;
     let root = doc.root_element();
     if !root.has_tag_name("COLLADA") {
         return Err(err(format!(
@@ -649,9 +684,15 @@ mod tests {
     #[test]
     fn depth_scan_skips_comments_cdata_and_quoted_brackets() {
         let ok = r#"<?xml version="1.0"?><!-- <a><a><a> --><a x="<b>"><b/><![CDATA[<c><c>]]><c></c></a>"#;
-        assert_eq!(check_depth(ok, 2), Ok(()));
-        assert_eq!(check_depth(ok, 1), Err(2));
+        assert_eq!(check_shape(ok, 2, 1), Ok(()));
+        assert_eq!(check_shape(ok, 1, 1), Err(Shape::TooDeep));
+        let many = format!(
+            "<a {}/>",
+            (0..300).map(|k| format!("a{k}=\"<x>\"")).collect::<Vec<_>>().join(" ")
+        );
+        assert_eq!(check_shape(&many, 4, 256), Err(Shape::TooManyAttributes));
+        assert_eq!(check_shape(&many, 4, 300), Ok(()));
         let deep = "<a>".repeat(300);
-        assert_eq!(check_depth(&deep, 256), Err(257));
+        assert_eq!(check_shape(&deep, 256, 256), Err(Shape::TooDeep));
     }
 }

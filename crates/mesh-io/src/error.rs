@@ -23,6 +23,11 @@ pub enum LoadError {
     IndexOutOfRange { line: Option<usize>, face: usize, index: i64, count: usize },
     #[error("{what} {index} has a non-finite coordinate ({:?})", value)]
     NonFinite { what: &'static str, index: usize, value: [f64; 3] },
+    #[error(
+        "vertex {index} is at {:?}, beyond ±1e15 in every unit: no real model is that large",
+        value
+    )]
+    Huge { index: usize, value: [f64; 3] },
     #[error("mesh has no faces ({vertices} vertices): meshrig rigs surfaces, not point clouds")]
     NoFaces { vertices: usize },
     #[error("no object called {name:?} (the file has: {names})")]

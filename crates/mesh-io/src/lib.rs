@@ -19,6 +19,7 @@ mod stl;
 use std::io::Read;
 use std::path::Path;
 
+pub use dae::{parse_xml, MAX_ATTRIBUTES, MAX_DEPTH as MAX_XML_DEPTH};
 pub use error::LoadError;
 use rig_ir::{PolygonCounts, SourceMesh};
 
@@ -304,6 +305,11 @@ fn detect(bytes: &[u8], hint: Option<Format>) -> Result<Format, LoadError> {
 fn check(mesh: &SourceMesh) -> Result<(), LoadError> {
     if let Some(v) = mesh.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(LoadError::NonFinite { what: "vertex", index: v, value: mesh.positions[v] });
+    }
+    if let Some(v) =
+        mesh.positions.iter().position(|p| p.iter().any(|c| !(c.abs() <= rig_ir::USER_LIMIT)))
+    {
+        return Err(LoadError::Huge { index: v, value: mesh.positions[v] });
     }
     if let Some(v) = mesh.normals.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(LoadError::NonFinite { what: "normal", index: v, value: mesh.normals[v] });

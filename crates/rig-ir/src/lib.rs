@@ -8,6 +8,7 @@
 //! Every payload is validated right after decoding ([`Validate`]); downstream code can
 //! then rely on indices being in range and coordinates being finite.
 
+mod bounded;
 mod frame;
 mod types;
 mod validate;
@@ -17,7 +18,7 @@ pub use frame::{
     Header, Payload, PayloadKind, FORMAT_VERSION, MAGIC, MAX_FRAME_BYTES,
 };
 pub use types::*;
-pub use validate::{Validate, ValidationError};
+pub use validate::{Validate, ValidationError, NORMALIZED_LIMIT, USER_LIMIT};
 
 /// The scalar type of every coordinate in the interchange format.
 pub type Real = f64;

@@ -11,8 +11,10 @@ use crate::Real;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct SourceMesh {
     /// File stem of the input, used to name exported objects.
+    #[serde(deserialize_with = "crate::bounded::string")]
     pub name: String,
     /// Which reader produced it (`obj`, `off`, `ply`, `stl`, `gltf`, `dae`).
+    #[serde(deserialize_with = "crate::bounded::string")]
     pub format: String,
     /// `#V × 3`, the user's units.
     pub positions: Vec<[Real; 3]>,
@@ -252,6 +254,7 @@ pub struct Contracted {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Joint {
     /// Unique, `[A-Za-z_][A-Za-z0-9_]*`.
+    #[serde(deserialize_with = "crate::bounded::string")]
     pub name: String,
     /// In the user's units.
     pub position: [Real; 3],
@@ -387,6 +390,7 @@ pub struct SkinParams {
     /// Bone heat's `c` in `H_ii = c / d_i²` (unused by the geodesic method).
     pub heat_strength: Real,
     /// `None`: the skeleton came from `skeletonize`; otherwise the file it was read from.
+    #[serde(deserialize_with = "crate::bounded::opt_string")]
     pub skeleton_file: Option<String>,
 }
 

@@ -7,6 +7,8 @@ use crate::{Contracted, MeshGraph, Real, Rig, Skeleton, SourceMesh, WeldedMesh};
 pub enum ValidationError {
     #[error("{what} {index} is not finite")]
     NonFinite { what: &'static str, index: usize },
+    #[error("{what} {index} has a coordinate beyond ±{limit:e}")]
+    Huge { what: &'static str, index: usize, limit: Real },
     #[error("{what} {index} refers to {target} {value}, but there are only {len}")]
     IndexOutOfRange {
         what: &'static str,
@@ -36,9 +38,29 @@ pub trait Validate {
     fn validate(&self) -> Result<(), ValidationError>;
 }
 
+/// The largest coordinate a point in the user's units may have: far beyond any real
+/// model in any unit, and far enough from `f64::MAX` that distances and products of such
+/// coordinates stay finite.
+pub const USER_LIMIT: Real = 1e15;
+/// The same for normalised coordinates (the mesh's bounding box has unit diagonal).
+pub const NORMALIZED_LIMIT: Real = 1e3;
+
 fn finite<const N: usize>(what: &'static str, pts: &[[Real; N]]) -> Result<(), ValidationError> {
     match pts.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
         Some(index) => Err(ValidationError::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
+/// Finite and within ±`limit`.
+fn within<const N: usize>(
+    what: &'static str,
+    pts: &[[Real; N]],
+    limit: Real,
+) -> Result<(), ValidationError> {
+    finite(what, pts)?;
+    match pts.iter().position(|p| p.iter().any(|c| !(c.abs() <= limit))) {
+        Some(index) => Err(ValidationError::Huge { what, index, limit }),
         None => Ok(()),
     }
 }
@@ -101,7 +123,7 @@ fn corners(
 
 impl Validate for SourceMesh {
     fn validate(&self) -> Result<(), ValidationError> {
-        finite("source position", &self.positions)?;
+        within("source position", &self.positions, USER_LIMIT)?;
         finite("source normal", &self.normals)?;
         finite("source uv", &self.uvs)?;
         in_range("source triangle", &self.triangles, "position", self.positions.len())?;
@@ -120,7 +142,7 @@ impl Validate for SourceMesh {
 
 impl Validate for WeldedMesh {
     fn validate(&self) -> Result<(), ValidationError> {
-        finite("welded position", &self.positions)?;
+        within("welded position", &self.positions, NORMALIZED_LIMIT)?;
         in_range("welded triangle", &self.triangles, "vertex", self.positions.len())?;
         let len = self.positions.len();
         ids_in_range("source vertex", &self.vertex_of_source, "welded vertex", len)?;
@@ -146,7 +168,7 @@ impl Validate for MeshGraph {
         if !(n.scale.is_finite() && n.scale > 0.0) {
             return Err(ValidationError::BadScale(n.scale));
         }
-        finite("normalisation centre", &[n.center])?;
+        within("normalisation centre", &[n.center], USER_LIMIT)?;
         let len = self.welded.positions.len();
         let mut prev: Option<(u32, u32)> = None;
         for (index, e) in self.edges.iter().enumerate() {
@@ -184,7 +206,7 @@ impl Validate for Contracted {
                 expected: n,
             });
         }
-        finite("contracted position", &self.positions)?;
+        within("contracted position", &self.positions, NORMALIZED_LIMIT)?;
         for it in &self.kept_iterations {
             if it.len() != n {
                 return Err(ValidationError::LengthMismatch {
@@ -193,11 +215,11 @@ impl Validate for Contracted {
                     expected: n,
                 });
             }
-            finite("kept iteration position", it)?;
+            within("kept iteration position", it, NORMALIZED_LIMIT)?;
         }
         if let Some(px) = &self.proxy {
             let m = px.contracted.len();
-            finite("proxy contracted position", &px.contracted)?;
+            within("proxy contracted position", &px.contracted, NORMALIZED_LIMIT)?;
             if px.vertex_of.len() != n {
                 return Err(ValidationError::LengthMismatch {
                     what: "proxy vertex_of",
@@ -234,8 +256,8 @@ impl Validate for Skeleton {
         }
         let mut seen = vec![false; n];
         for (j, joint) in self.joints.iter().enumerate() {
-            if !joint.position.iter().all(|c| c.is_finite()) || !joint.volume.is_finite() {
-                return bad(j, "non-finite position or volume".into());
+            if !joint.position.iter().all(|c| c.abs() <= USER_LIMIT) || !joint.volume.is_finite() {
+                return bad(j, format!("position or volume not finite or beyond ±{USER_LIMIT:e}"));
             }
             match joint.parent {
                 None if j != 0 => {

@@ -169,7 +169,8 @@ pub fn with_skeleton_file(
     let names = unique_names(joints.iter().map(|j| j.name.as_str()));
     let mut out = Vec::with_capacity(joints.len());
     for (j, name) in joints.iter().zip(names) {
-        if bbox.dist2_to(norm.to_normalized(j.position)).sqrt() > FILE_JOINT_MARGIN {
+        // NaN-safe: a joint whose distance is not a number is outside too.
+        if !(bbox.dist2_to(norm.to_normalized(j.position)).sqrt() <= FILE_JOINT_MARGIN) {
             return Err(Error::JointOutside { name: j.name.clone(), position: j.position });
         }
         out.push(Joint {

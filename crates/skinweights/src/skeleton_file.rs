@@ -28,8 +28,6 @@ pub enum SkeletonFileError {
     UnknownFormat,
     #[error("not valid JSON: {0}")]
     Json(#[from] serde_json::Error),
-    #[error("not valid XML: {0}")]
-    Xml(#[from] roxmltree::Error),
     #[error("{0}")]
     Content(String),
 }
@@ -52,6 +50,15 @@ pub fn read(path: &Path) -> Result<Vec<FileJoint>, SkeletonFileError> {
         "glb" => from_gltf(&serde_json::from_slice(glb_json(&bytes)?)?)?,
         _ => return Err(SkeletonFileError::UnknownFormat),
     };
+    // Transforms that overflow (nested scales of 1e308) give NaN or infinite positions.
+    if let Some(j) =
+        joints.iter().find(|j| !j.position.iter().all(|c| c.abs() <= rig_ir::USER_LIMIT))
+    {
+        return Err(content(format!(
+            "joint {} is at ({}, {}, {}): its transforms do not give a usable position",
+            j.name, j.position[0], j.position[1], j.position[2]
+        )));
+    }
     order(joints)
 }
 
@@ -129,7 +136,7 @@ fn numbers(text: &str, want: usize, what: &str) -> Result<Vec<Real>, SkeletonFil
 /// nearest JOINT ancestor; positions from the scene's node transforms (which a skinned
 /// document sets to the bind pose).
 pub fn from_collada(text: &str) -> Result<Vec<FileJoint>, SkeletonFileError> {
-    let doc = roxmltree::Document::parse(text)?;
+    let doc = mesh_io::parse_xml(text).map_err(|e| content(format!("not usable XML: {e}")))?;
     let scene = doc
         .descendants()
         .find(|n| n.has_tag_name("visual_scene"))
@@ -261,31 +268,38 @@ pub fn from_gltf(doc: &serde_json::Value) -> Result<Vec<FileJoint>, SkeletonFile
         let s = arr(n, "scale", 3).map_or(IDENTITY, |s| scaling([s[0], s[1], s[2]]));
         mul(&mul(&t, &r), &s)
     };
-    let world = |mut i: usize| -> Result<Mat4, SkeletonFileError> {
-        let mut m = local(i);
-        let mut steps = 0;
-        while let Some(p) = parent_node[i] {
-            m = mul(&local(p), &m);
-            i = p;
-            steps += 1;
-            if steps > nodes.len() {
-                return Err(content("the node hierarchy has a cycle"));
-            }
+    // World matrices and each node's nearest joint above it, parents before children
+    // (breadth first from the roots): linear in the nodes, whatever the depth.
+    let mut joint_of_node = vec![None; nodes.len()];
+    for (k, &node) in skin_joints.iter().enumerate() {
+        joint_of_node[node].get_or_insert(k);
+    }
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+    for (c, p) in parent_node.iter().enumerate() {
+        if let Some(p) = p {
+            children[*p].push(c);
         }
-        Ok(m)
-    };
+    }
+    let mut world: Vec<Option<Mat4>> = vec![None; nodes.len()];
+    let mut joint_above: Vec<Option<usize>> = vec![None; nodes.len()];
+    let mut queue: VecDeque<usize> =
+        (0..nodes.len()).filter(|&i| parent_node[i].is_none()).collect();
+    for &r in &queue {
+        world[r] = Some(local(r));
+    }
+    while let Some(p) = queue.pop_front() {
+        let wp = world[p].unwrap_or(IDENTITY);
+        let above = joint_of_node[p].or(joint_above[p]);
+        for &c in &children[p] {
+            world[c] = Some(mul(&wp, &local(c)));
+            joint_above[c] = above;
+            queue.push_back(c);
+        }
+    }
     let mut out = Vec::with_capacity(skin_joints.len());
     for (k, &node) in skin_joints.iter().enumerate() {
-        let w = world(node)?;
-        let mut parent = None;
-        let mut p = parent_node[node];
-        while let Some(pn) = p {
-            if let Some(pj) = skin_joints.iter().position(|&j| j == pn) {
-                parent = Some(pj);
-                break;
-            }
-            p = parent_node[pn];
-        }
+        let w = world[node].ok_or_else(|| content("the node hierarchy has a cycle"))?;
+        let parent = joint_above[node];
         let name = nodes[node].get("name").and_then(|n| n.as_str()).map(str::to_string);
         out.push(FileJoint {
             name: name.unwrap_or_else(|| format!("joint_{k}")),
@@ -405,5 +419,41 @@ mod tests {
         assert_eq!(js[1].parent, None);
         let p = js[0].position;
         assert!(p[0].abs() < 1e-6 && (p[1] - 2.0).abs() < 1e-6, "{p:?}");
+    }
+
+    /// 999 chains of 10 joints under one root (took over 20 s when every joint searched
+    /// the skin for each ancestor): parents and world positions along each chain.
+    #[test]
+    fn a_wide_deep_gltf_skeleton_reads_in_linear_time() {
+        let (chains, len) = (999usize, 10usize);
+        let mut nodes = vec![
+            serde_json::json!({"children": (0..chains).map(|c| 1 + c * len).collect::<Vec<_>>()}),
+        ];
+        for c in 0..chains {
+            for k in 0..len {
+                let id = 1 + c * len + k;
+                let mut n =
+                    serde_json::json!({"translation": [0, 1, 0], "name": format!("c{c}_{k}")});
+                if k + 1 < len {
+                    n["children"] = serde_json::json!([id + 1]);
+                }
+                nodes.push(n);
+            }
+        }
+        let joints: Vec<usize> = (0..nodes.len()).rev().collect();
+        let doc = serde_json::json!({"nodes": nodes, "skins": [{"joints": joints}]});
+        let js = from_gltf(&doc).unwrap();
+        assert_eq!(js.len(), 1 + chains * len);
+        // Joints are listed leaf-first: joint k is node n - 1 - k.
+        let n = js.len();
+        let joint_of = |node: usize| n - 1 - node;
+        for c in [0, 500, chains - 1] {
+            let head = 1 + c * len;
+            assert_eq!(js[joint_of(head)].parent, Some(joint_of(0)));
+            let tip = head + len - 1;
+            assert_eq!(js[joint_of(tip)].parent, Some(joint_of(tip - 1)));
+            assert_eq!(js[joint_of(tip)].position, [0.0, len as f64, 0.0]);
+        }
+        assert_eq!(order(js).unwrap().len(), n);
     }
 }

@@ -68,7 +68,19 @@ fn wrong_kind_and_bad_options_are_refused_without_output() {
 fn bad_skeleton_files_are_refused_with_their_name() {
     let d = tmp("file");
     let graph = rig_ir::encode_frame(&graph_of("hand_lowres.obj")).unwrap();
-    let cases = [
+    let deep =
+        format!("<COLLADA>{}{}</COLLADA>", "<node>".repeat(20_000), "</node>".repeat(20_000));
+    let attrs = format!(
+        "<COLLADA {}/>",
+        (0..150_000).map(|k| format!("a{k}=\"\"")).collect::<Vec<_>>().join(" ")
+    );
+    let overflow = r#"<COLLADA><library_visual_scenes><visual_scene>
+        <node id="a" type="JOINT"><scale>1e308 1e308 1e308</scale>
+        <node id="b" type="JOINT"><scale>1e308 1e308 1e308</scale>
+        <node id="c" type="JOINT"><translate>1 1 1</translate></node></node></node>
+        </visual_scene></library_visual_scenes></COLLADA>"#
+        .to_string();
+    let cases: [(&str, &str, &str); 11] = [
         ("empty.json", r#"{"joints": []}"#, "the skeleton has no joints"),
         ("nojoints.json", r#"{"bones": []}"#, "no \"joints\" array"),
         (
@@ -91,7 +103,17 @@ fn bad_skeleton_files_are_refused_with_their_name() {
             "<COLLADA><library_visual_scenes><visual_scene/></library_visual_scenes></COLLADA>",
             "no node of type=\"JOINT\"",
         ),
-        ("garbage.dae", "<COLLADA><oops></COLLADA>", "not valid XML"),
+        ("garbage.dae", "<COLLADA><oops></COLLADA>", "not usable XML"),
+        // roxmltree recurses per level (20,000 overflowed the stack) and checks attributes
+        // pairwise (150,000 took 20 s): both are refused before parsing.
+        ("deep.dae", &deep, "nested deeper than 256 levels"),
+        ("attrs.dae", &attrs, "more than 256 attributes"),
+        // Scales of 1e308 on nested joints overflow to a non-finite position.
+        (
+            "overflow.dae",
+            &overflow,
+            "joint c is at (inf, inf, inf): its transforms do not give a usable position",
+        ),
         ("skel.txt", "whatever", "unknown skeleton format"),
     ];
     for (file, text, want) in cases {

@@ -93,9 +93,11 @@ fn inconsistent_rig_frames_are_refused_without_output() {
         (&["--version", "2.0"][..], "unknown COLLADA version `2.0`"),
         (&["--created", "yesterday"][..], "is not a date-time"),
         (&["--unit-meter", "0"][..], "--unit-meter 0: must be a positive number"),
+        (&["--created", "2026-13-45T99:99:99Z"][..], "is not a date-time"),
+        (&["--demo-animation", "--demo-degrees", "inf"][..], "--demo-degrees inf: must be finite"),
     ] {
         let (code, err, exists) = run(&d, &rig, args);
-        assert!(code == Some(1) || code == Some(2), "{args:?}: {err}");
+        assert_eq!(code, Some(2), "{args:?}: {err}");
         assert!(err.contains(want), "{args:?}: {err}");
         assert!(!exists);
     }

@@ -88,7 +88,7 @@ impl Default for Options {
 /// Why contraction could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("option {name} = {value} is invalid: {why}")]
+    #[error("--{name} {value}: {why}")]
     BadOption { name: &'static str, value: Real, why: &'static str },
     #[error("every triangle of the mesh has (near) zero area: there is nothing to contract")]
     NoArea,
@@ -369,7 +369,8 @@ fn ring_areas(v: &[Vec3], tris: &[[u32; 3]], n: usize) -> Vec<Real> {
     a
 }
 
-fn check_options(o: &Options) -> Result<(), Error> {
+/// The options' own checks (also run by [`run`]): binaries call it before reading input.
+pub fn check_options(o: &Options) -> Result<(), Error> {
     let bad = |name, value, why| Err(Error::BadOption { name, value, why });
     let positive = |x: Real| x.is_finite() && x > 0.0;
     if let Some(w) = o.w_l0 {

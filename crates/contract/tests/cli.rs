@@ -72,10 +72,18 @@ fn invalid_options_are_refused() {
     let d = tmp("opts");
     let m = mesh_io::load_path(&fixture("bob_small.ply"), None).unwrap();
     let frame = rig_ir::encode_frame(&mesh_graph::run(m, &Default::default()).unwrap()).unwrap();
-    let (code, err, exists) = run(&d, &frame, &["-q", "--s-l", "0.5"]);
-    assert_eq!(code, Some(1));
-    assert!(err.contains("s-l = 0.5 is invalid"), "{err}");
-    assert!(!exists);
+    // Bad values are usage errors (exit 2) naming the option, found before any input is
+    // read (an empty stdin would otherwise be the error).
+    for (args, want) in [
+        (&["--s-l", "0.5"][..], "contract: error: --s-l 0.5: must be at least 1"),
+        (&["--target-ratio", "nan"][..], "contract: error: --target-ratio NaN: must be in (0, 1)"),
+        (&["--w-h0=0"][..], "contract: error: --w-h0 0: must be a positive number"),
+    ] {
+        let (code, err, exists) = run(&d, b"", args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim(), want);
+        assert!(!exists);
+    }
     let (code, _, _) = run(&d, &frame, &["--max-iterations", "-3"]);
     assert_eq!(code, Some(2));
     std::fs::remove_dir_all(&d).unwrap();

@@ -64,7 +64,7 @@ pub enum Error {
     TooFewTriangles { found: usize, needed: usize },
     #[error("all {0} vertices coincide: the mesh has no extent")]
     NoExtent(usize),
-    #[error("option {name} = {value} is invalid: {why}")]
+    #[error("--{name} {value}: {why}")]
     BadOption { name: &'static str, value: Real, why: &'static str },
 }
 
@@ -182,7 +182,8 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
     })
 }
 
-fn check_options(o: &Options) -> Result<(), Error> {
+/// The options' own checks (also run by [`run`]): binaries call it before reading input.
+pub fn check_options(o: &Options) -> Result<(), Error> {
     let bad = |name, value, why| Err(Error::BadOption { name, value, why });
     if !(o.weld_tolerance >= 0.0 && o.weld_tolerance < 0.1) {
         return bad("weld-tolerance", o.weld_tolerance, "must be in [0, 0.1)");

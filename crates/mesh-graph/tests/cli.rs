@@ -134,13 +134,19 @@ fn bad_option_is_a_usage_error() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    let o = bin()
-        .args(["--weld-tolerance", "0.5", "-o", "/dev/null"])
-        .arg(fixtures().join("bob_small.ply"))
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("weld-tolerance = 0.5 is invalid"));
+    // Values clap parses but the stage refuses: exit 2 too, naming the option, not the file.
+    for (value, want) in [
+        ("0.5", "mesh-graph: error: --weld-tolerance 0.5: must be in [0, 0.1)"),
+        ("nan", "mesh-graph: error: --weld-tolerance NaN: must be in [0, 0.1)"),
+    ] {
+        let o = bin()
+            .args(["--weld-tolerance", value, "-o", "/dev/null"])
+            .arg(fixtures().join("bob_small.ply"))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        assert_eq!(String::from_utf8_lossy(&o.stderr).trim(), want);
+    }
 }
 
 #[test]
@@ -185,5 +191,43 @@ fn report_json_has_the_counts() {
     assert_eq!(v["graph_components_after"], 1);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("16 boundary edges"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Content decides before the name: an OBJ saved as `.ply` or `.stl` is read as OBJ; a
+/// byte-order mark does not hide the first vertex; CR-only line ends (old Mac) read.
+#[test]
+fn obj_content_under_other_names_with_a_bom_or_cr_line_ends() {
+    let obj = format!("{TRI}f 1 2 3\nf 1 2 4\n");
+    for (name, content) in [
+        ("named.ply", obj.clone().into_bytes()),
+        ("named.stl", obj.clone().into_bytes()),
+        ("bom.obj", [b"\xEF\xBB\xBF".as_slice(), obj.as_bytes()].concat()),
+        ("cr.obj", obj.replace('\n', "\r").into_bytes()),
+        ("crlf.obj", obj.replace('\n', "\r\n").into_bytes()),
+    ] {
+        let m = mesh_io::load_bytes(&content, "m", mesh_io::Format::from_path(name.as_ref()), None)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(m.format, "obj", "{name}");
+        assert_eq!(m.positions.len(), 4, "{name}: every vertex, the first one too");
+        assert_eq!(m.triangles.len(), 2, "{name}");
+        assert_eq!(m.positions[0], [0.0, 0.0, 0.0], "{name}");
+    }
+}
+
+/// A file name with a newline and a terminal escape cannot forge a second error line or
+/// move the cursor: it is printed escaped, on one line.
+#[cfg(unix)]
+#[test]
+fn control_characters_in_a_path_are_escaped() {
+    let dir = tmpdir("controls");
+    let name = "bad\nmesh-graph: error: forged\u{1b}[2J.obj";
+    let (o, out) = run_on(&dir, name, b"not a mesh\n");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err:?}");
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+    assert!(err.contains(r"bad\nmesh-graph: error: forged\u{1b}[2J.obj"), "{err:?}");
+    assert!(!out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

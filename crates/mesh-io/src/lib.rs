@@ -290,13 +290,14 @@ fn detect(bytes: &[u8], hint: Option<Format>) -> Result<Format, LoadError> {
     if trimmed.starts_with("solid") {
         return Ok(Format::Stl);
     }
-    if let Some(h) = hint {
-        return Ok(h);
-    }
+    // Content before the name: an OBJ saved as .ply or .stl is still an OBJ.
     let textual = std::str::from_utf8(head).is_ok()
         || std::str::from_utf8(&head[..head.len().saturating_sub(4)]).is_ok();
     if textual && obj::looks_like_obj(bytes) {
         return Ok(Format::Obj);
+    }
+    if let Some(h) = hint {
+        return Ok(h);
     }
     Err(LoadError::UnknownFormat)
 }

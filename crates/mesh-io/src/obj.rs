@@ -14,7 +14,8 @@ const FMT: &str = "OBJ";
 
 /// Does this look like OBJ text: a `v ` or `f ` line near the top?
 pub(crate) fn looks_like_obj(bytes: &[u8]) -> bool {
-    bytes.split(|&b| b == b'\n').take(2000).any(|l| {
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    bytes.split(|&b| b == b'\n' || b == b'\r').take(2000).any(|l| {
         let l = trim_ascii(l);
         l.starts_with(b"v ") || l.starts_with(b"f ") || l.starts_with(b"v\t")
     })
@@ -143,6 +144,17 @@ pub(crate) fn read_objects(bytes: &[u8]) -> Result<(SourceMesh, Vec<(String, usi
     let text = std::str::from_utf8(bytes).map_err(|e| {
         LoadError::Obj(format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to()))
     })?;
+    // A byte-order mark would hide the first line's keyword; old Mac files end lines
+    // with CR alone, which tobj does not split on.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let normalised;
+    let text = if text.contains('\r') {
+        normalised = text.replace("\r\n", "\n").replace('\r', "\n");
+        normalised.as_str()
+    } else {
+        text
+    };
+    let bytes = text.as_bytes();
     prescan(text)?;
     let options = tobj::LoadOptions {
         triangulate: false,

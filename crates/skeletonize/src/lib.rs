@@ -136,18 +136,15 @@ impl Default for Options {
 /// Why a skeleton could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("option {name} = {value} is invalid: {why}")]
+    #[error("--{name} {value}: {why}")]
     BadOption { name: &'static str, value: Real, why: &'static str },
     #[error("--joints {asked}: this mesh has {available} welded vertices, so 1 to {available} joints are possible")]
     JointCount { asked: usize, available: usize },
 }
 
 /// Runs stage 3.
-pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error> {
-    let up_axis = options
-        .up_axis
-        .unwrap_or_else(|| contracted.graph.source.up_axis.map_or(1, usize::from))
-        .min(2);
+/// The options' own checks (also run by [`run`]): binaries call it before reading input.
+pub fn check_options(options: &Options) -> Result<(), Error> {
     for (name, value) in [
         ("short-edge-ratio", options.short_edge_ratio),
         ("w-shape", options.w_shape),
@@ -156,11 +153,29 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         ("max-bone", options.max_bone),
         ("symmetry", options.symmetry),
         ("spine-segment", options.spine_segment),
+        ("chain-angle", options.chain_angle),
+        ("spur-ratio", options.spur_ratio),
     ] {
         if !(value.is_finite() && value >= 0.0) {
-            return Err(Error::BadOption { name, value, why: "must be 0 or positive" });
+            return Err(Error::BadOption {
+                name,
+                value,
+                why: "must be a finite number, 0 or more",
+            });
         }
     }
+    if options.joints == Some(0) {
+        return Err(Error::BadOption { name: "joints", value: 0.0, why: "must be at least 1" });
+    }
+    Ok(())
+}
+
+pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error> {
+    let up_axis = options
+        .up_axis
+        .unwrap_or_else(|| contracted.graph.source.up_axis.map_or(1, usize::from))
+        .min(2);
+    check_options(options)?;
     let g = &contracted.graph;
     let (orig, cpos, tris) = (&g.welded.positions, &contracted.positions, &g.welded.triangles);
     let n = orig.len();

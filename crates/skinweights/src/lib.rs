@@ -133,7 +133,8 @@ impl Error {
     }
 }
 
-fn check(options: &Options) -> Result<(), Error> {
+/// The options' own checks (also run by the stage): binaries call it before reading input.
+pub fn check_options(options: &Options) -> Result<(), Error> {
     if options.max_influences == 0 || options.max_influences > MAX_INFLUENCES {
         return Err(Error::MaxInfluences(options.max_influences));
     }
@@ -148,7 +149,7 @@ fn check(options: &Options) -> Result<(), Error> {
 
 /// Runs stage 4 on a skeleton from `skeletonize`.
 pub fn run(skeleton: Skeleton, options: &Options) -> Result<Rig, Error> {
-    check(options)?;
+    check_options(options)?;
     let regions: Vec<&[u32]> = skeleton.joints.iter().map(|j| j.vertices.as_slice()).collect();
     let (offsets, influences, report) = compute(&skeleton, Some(&regions), options)?;
     Ok(Rig { skeleton, offsets, influences, params: params(options, None), report })
@@ -163,7 +164,7 @@ pub fn with_skeleton_file(
     file: &str,
     options: &Options,
 ) -> Result<Rig, Error> {
-    check(options)?;
+    check_options(options)?;
     let norm = contracted.graph.normalization;
     let bbox = Aabb::of_points(&contracted.graph.welded.positions);
     let names = unique_names(joints.iter().map(|j| j.name.as_str()));

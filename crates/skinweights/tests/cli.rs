@@ -56,9 +56,10 @@ fn wrong_kind_and_bad_options_are_refused_without_output() {
         (&["--heat-strength", "0"][..], "--heat-strength 0: must be a positive number"),
         (&["--heat-strength", "inf"][..], "--heat-strength inf: must be a positive number"),
     ] {
+        // A usage error (exit 2) naming the option, not the input.
         let (code, err, exists) = run(&d, &skel, args);
-        assert_eq!(code, Some(1), "{args:?}: {err}");
-        assert!(err.trim().ends_with(want) && err.lines().count() == 1, "{args:?}: {err}");
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim(), format!("skinweights: error: {want}"), "{args:?}");
         assert!(!exists);
     }
     std::fs::remove_dir_all(&d).unwrap();

@@ -28,24 +28,33 @@ pub struct IoArgs {
     pub quiet: bool,
 }
 
-/// An error to show the user: one line, already naming the file it is about.
+/// An error to show the user: one line, already naming the file it is about (bad input,
+/// exit 1), or naming the option (bad usage, exit 2).
 #[derive(Debug)]
-pub struct CliError(pub String);
+pub struct CliError {
+    pub message: String,
+    pub usage: bool,
+}
 
 impl CliError {
     /// `"{file}: {err}"`, with the error's source chain joined by `: `.
     pub fn about(file: &str, err: &dyn std::error::Error) -> CliError {
-        CliError(format!("{file}: {}", chain(err)))
+        CliError::msg(format!("{file}: {}", chain(err)))
     }
 
     pub fn msg(m: impl Display) -> CliError {
-        CliError(m.to_string())
+        CliError { message: m.to_string(), usage: false }
+    }
+
+    /// A bad option value: exit code 2, like clap's own usage errors.
+    pub fn usage(err: &dyn std::error::Error) -> CliError {
+        CliError { message: chain(err), usage: true }
     }
 }
 
 impl Display for CliError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        f.write_str(&self.message)
     }
 }
 
@@ -69,28 +78,47 @@ pub fn run_main(tool: &str, body: impl FnOnce() -> Result<(), CliError>) -> Exit
     match body() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{tool}: error: {e}");
-            ExitCode::from(1)
+            eprintln!("{tool}: error: {}", one_line(&e.message));
+            ExitCode::from(if e.usage { 2 } else { 1 })
         }
     }
 }
 
+/// `text` with control characters escaped (`\n`, `\u{1b}`, ...): a message is always
+/// one line, and a file name cannot forge a second one or move the terminal's cursor.
+pub fn one_line(text: &str) -> String {
+    if !text.chars().any(char::is_control) {
+        return text.to_string();
+    }
+    text.chars()
+        .map(|c| if c.is_control() { c.escape_debug().to_string() } else { c.to_string() })
+        .collect()
+}
+
+/// A path as messages show it: lossy UTF-8, control characters escaped.
+pub fn show_path(p: &Path) -> String {
+    one_line(&p.display().to_string())
+}
+
 /// What the input is called in messages.
 pub fn input_name(path: Option<&Path>) -> String {
-    path.map_or_else(|| "<stdin>".to_string(), |p| p.display().to_string())
+    path.map_or_else(|| "<stdin>".to_string(), show_path)
 }
 
 /// Reads the whole input, from `path` or stdin.
 pub fn read_input(path: Option<&Path>) -> Result<Vec<u8>, CliError> {
     match path {
-        Some(p) => std::fs::read(p).map_err(|e| CliError(format!("{}: {e}", p.display()))),
+        Some(p) => std::fs::read(p).map_err(|e| CliError::msg(format!("{}: {e}", show_path(p)))),
         None => {
             let stdin = std::io::stdin();
             if stdin.is_terminal() {
                 return Err(CliError::msg("no input: give a file, or pipe one in (see --help)"));
             }
             let mut buf = Vec::new();
-            stdin.lock().read_to_end(&mut buf).map_err(|e| CliError(format!("<stdin>: {e}")))?;
+            stdin
+                .lock()
+                .read_to_end(&mut buf)
+                .map_err(|e| CliError::msg(format!("<stdin>: {e}")))?;
             Ok(buf)
         }
     }
@@ -110,7 +138,7 @@ pub fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<(), CliError> {
             let mut lock = stdout.lock();
             lock.write_all(bytes)
                 .and_then(|()| lock.flush())
-                .map_err(|e| CliError(format!("<stdout>: {e}")))
+                .map_err(|e| CliError::msg(format!("<stdout>: {e}")))
         }
     }
 }
@@ -142,11 +170,11 @@ pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), CliError> {
-    let shown = path.display().to_string();
-    let err = |e: std::io::Error| CliError(format!("{shown}: {e}"));
+    let shown = show_path(path);
+    let err = |e: std::io::Error| CliError::msg(format!("{shown}: {e}"));
     if let Ok(meta) = std::fs::metadata(path) {
         if meta.is_dir() {
-            return Err(CliError(format!("{shown}: is a directory")));
+            return Err(CliError::msg(format!("{shown}: is a directory")));
         }
         if !meta.is_file() {
             let file = std::fs::OpenOptions::new().write(true).open(path).map_err(err)?;
@@ -159,7 +187,7 @@ pub fn write_atomic_with(
         _ => PathBuf::from("."),
     };
     let file_name =
-        path.file_name().ok_or_else(|| CliError(format!("{shown}: not a file path")))?;
+        path.file_name().ok_or_else(|| CliError::msg(format!("{shown}: not a file path")))?;
     let mut tmp_name = std::ffi::OsString::from(".");
     tmp_name.push(file_name);
     tmp_name.push(format!(".{}.tmp", std::process::id()));

@@ -96,7 +96,19 @@ fn parse_time(s: &str) -> Result<String, String> {
                     && tz.as_bytes()[3] == b':'
             }
         };
-    if ok {
+    let num = |r: std::ops::Range<usize>| s[r].parse::<u32>().unwrap_or(u32::MAX);
+    let in_calendar = ok && {
+        let (y, mo, d) = (num(0..4), num(5..7), num(8..10));
+        let leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+        let days = [31, if leap { 29 } else { 28 }, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
+        (1..=12).contains(&mo)
+            && (1..=days[mo as usize - 1]).contains(&d)
+            && num(11..13) < 24
+            && num(14..16) < 60
+            && num(17..19) < 61
+            && (s.len() != 25 || (num(20..22) < 24 && num(23..25) < 60))
+    };
+    if in_calendar {
         Ok(s.to_string())
     } else {
         Err(format!("`{s}` is not a date-time like 2026-12-13T10:00:00Z"))
@@ -122,6 +134,14 @@ fn utc_from_epoch(secs: i64) -> String {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(m) = cli.unit_meter.filter(|m| !(m.is_finite() && *m > 0.0)) {
+        eprintln!("collada-write: error: --unit-meter {m}: must be a positive number");
+        return ExitCode::from(2);
+    }
+    if !cli.demo_degrees.is_finite() {
+        eprintln!("collada-write: error: --demo-degrees {}: must be finite", cli.demo_degrees);
+        return ExitCode::from(2);
+    }
     stage_cli::run_main("collada-write", || run(cli))
 }
 
@@ -173,7 +193,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let mut lock = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
             write(&mut lock)
                 .and_then(|()| lock.flush())
-                .map_err(|e| CliError(format!("<stdout>: {e}")))?;
+                .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
         }
     }
     log.done(format_args!(
@@ -204,5 +224,9 @@ mod tests {
         assert!(parse_time("2026-12-13T10:00:00+01:00").is_ok());
         assert!(parse_time("2026-12-13 10:00").is_err());
         assert!(parse_time("yesterday").is_err());
+        assert!(parse_time("2026-13-45T99:99:99Z").is_err());
+        assert!(parse_time("2026-02-29T10:00:00Z").is_err());
+        assert!(parse_time("2028-02-29T23:59:60Z").is_ok());
+        assert!(parse_time("2026-12-13T10:00:00+25:00").is_err());
     }
 }

@@ -64,16 +64,6 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let log = Log::new("contract", cli.io.quiet);
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
-    let graph: MeshGraph = stage_cli::read_frame(path)?;
-    let n = graph.welded.positions.len();
-    log.info(format_args!("{shown}: {n} vertices, {} triangles", graph.welded.triangles.len()));
-    if cli.proxy_above > 0 && n > cli.proxy_above {
-        log.info(format_args!(
-            "contracting a proxy of about {} vertices (--proxy-above 0: the full mesh)",
-            cli.proxy_vertices
-        ));
-    }
-    let by_volume = graph.report.repaired.boundary_edges == 0;
     let options = contract::Options {
         w_l0: cli.w_l0,
         w_h0: cli.w_h0,
@@ -88,6 +78,17 @@ fn run(cli: Cli) -> Result<(), CliError> {
         proxy_vertices: cli.proxy_vertices,
         keep_iterations: cli.keep_iterations,
     };
+    contract::check_options(&options).map_err(|e| CliError::usage(&e))?;
+    let graph: MeshGraph = stage_cli::read_frame(path)?;
+    let n = graph.welded.positions.len();
+    log.info(format_args!("{shown}: {n} vertices, {} triangles", graph.welded.triangles.len()));
+    if cli.proxy_above > 0 && n > cli.proxy_above {
+        log.info(format_args!(
+            "contracting a proxy of about {} vertices (--proxy-above 0: the full mesh)",
+            cli.proxy_vertices
+        ));
+    }
+    let by_volume = graph.report.repaired.boundary_edges == 0;
     let out = contract::run_with_progress(graph, &options, &mut |p| {
         let s = p.stats;
         log.info(format_args!(

@@ -153,7 +153,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let mut lock = stdout.lock();
             lock.write_all(&glb)
                 .and_then(|()| lock.flush())
-                .map_err(|e| CliError(format!("<stdout>: {e}")))?;
+                .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
             glb.len()
         }
     };

@@ -59,13 +59,21 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let log = Log::new("mesh-graph", cli.io.quiet);
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
+    let options = mesh_graph::Options {
+        weld_tolerance: cli.weld_tolerance,
+        spurious_local_ratio: cli.spurious_local_ratio,
+        spurious_global_ratio: cli.spurious_global_ratio,
+        remove_spurious: !cli.keep_spurious,
+        ..Default::default()
+    };
+    mesh_graph::check_options(&options).map_err(|e| CliError::usage(&e))?;
     let bytes = stage_cli::read_input(path)?;
     if bytes.starts_with(&rig_ir::MAGIC) {
         let what = match rig_ir::peek_header(&bytes) {
             Ok(h) => format!("a meshrig {} frame", h.kind.name()),
             Err(_) => "a meshrig frame".to_string(),
         };
-        return Err(CliError(format!(
+        return Err(CliError::msg(format!(
             "{shown}: this is {what}, not a mesh file; mesh-graph reads OBJ, OFF, PLY, STL, glTF, COLLADA or FBX"
         )));
     }
@@ -118,13 +126,6 @@ fn run(cli: Cli) -> Result<(), CliError> {
             }
         }
     }
-    let options = mesh_graph::Options {
-        weld_tolerance: cli.weld_tolerance,
-        spurious_local_ratio: cli.spurious_local_ratio,
-        spurious_global_ratio: cli.spurious_global_ratio,
-        remove_spurious: !cli.keep_spurious,
-        ..Default::default()
-    };
     let graph = mesh_graph::run(source, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &graph.report;
     if cli.report {

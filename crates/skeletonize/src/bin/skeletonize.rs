@@ -107,7 +107,6 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let log = Log::new("skeletonize", cli.io.quiet);
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
-    let contracted: Contracted = stage_cli::read_frame(path)?;
     let options = skeletonize::Options {
         root: match cli.root {
             Root::Centre => skeletonize::RootRule::Centre,
@@ -129,6 +128,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
         full_collapse: cli.full_collapse,
         tip_persistence: cli.tip_persistence,
     };
+    skeletonize::check_options(&options).map_err(|e| CliError::usage(&e))?;
+    let contracted: Contracted = stage_cli::read_frame(path)?;
     let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
     let r = &s.report;
     log.info(format_args!(

@@ -98,13 +98,14 @@ fn run(cli: Cli) -> Result<(), CliError> {
         smooth_cutoff: !cli.hard_cutoff,
         threads: cli.threads,
     };
+    skinweights::check_options(&options).map_err(|e| CliError::usage(&e))?;
     let rig = match &cli.skeleton {
         None => {
             let skeleton = stage_cli::read_frame(path)?;
             skinweights::run(skeleton, &options).map_err(|e| CliError::about(&shown, &e))?
         }
         Some(file) => {
-            let file_shown = file.display().to_string();
+            let file_shown = stage_cli::show_path(file);
             let joints = skinweights::skeleton_file::read(file)
                 .map_err(|e| CliError::about(&file_shown, &e))?;
             let bytes = stage_cli::read_input(path)?;

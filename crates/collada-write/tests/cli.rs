@@ -147,3 +147,60 @@ fn the_mesh_files_up_axis_and_unit_are_the_default() {
     assert!(text.contains(r#"<unit name="meter" meter="1" />"#));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// SIGTERM, SIGINT or SIGHUP while the document is being written removes the partial
+/// file (the write is held open by the test hook `MESHRIG_TEST_STALL_WRITE_MS`), and a
+/// file size limit (SIGXFSZ) is an ordinary "File too large" error: nothing is left.
+#[cfg(unix)]
+#[test]
+fn signals_and_size_limits_mid_write_leave_no_partial_file() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let d = tmp("signals");
+    let frame = rig_ir::encode_frame(&common::rig_of(&fixture("hand_lowres.obj"))).unwrap();
+    for (sig, code) in [("TERM", 143), ("INT", 130), ("HUP", 129)] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_collada-write"))
+            .arg("-o")
+            .arg(d.join("out.dae"))
+            .env("MESHRIG_TEST_STALL_WRITE_MS", "30000")
+            .stdin(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        child.stdin.take().unwrap().write_all(&frame).unwrap();
+        let start = std::time::Instant::now();
+        while left_over(&d).is_empty() {
+            assert!(start.elapsed().as_secs() < 20, "no temporary file appeared");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let tmp_name = left_over(&d).remove(0);
+        assert!(tmp_name.starts_with(".out.dae.") && tmp_name.ends_with(".tmp"), "{tmp_name}");
+        let kill = Command::new("kill").arg(format!("-{sig}")).arg(child.id().to_string()).status();
+        assert!(kill.unwrap().success());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "SIG{sig}: {err}");
+        assert!(
+            err.contains(&format!("interrupted by SIG{sig}; 1 partial file(s) removed")),
+            "{err}"
+        );
+        assert!(left_over(&d).is_empty(), "SIG{sig}: {:?}", left_over(&d));
+    }
+    // A 4 KiB file size limit: the write fails, the temporary file goes.
+    let frame_path = d.join("hand.rig");
+    std::fs::write(&frame_path, &frame).unwrap();
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(r#"ulimit -f 8 && exec "$0" "$1" -q -o "$2""#)
+        .arg(env!("CARGO_BIN_EXE_collada-write"))
+        .arg(&frame_path)
+        .arg(d.join("out.dae"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("File too large"), "{err}");
+    std::fs::remove_file(&frame_path).unwrap();
+    assert!(left_over(&d).is_empty(), "{:?}", left_over(&d));
+    std::fs::remove_dir_all(&d).unwrap();
+}

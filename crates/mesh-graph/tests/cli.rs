@@ -231,3 +231,44 @@ fn control_characters_in_a_path_are_escaped() {
     assert!(!out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A gzip bomb (1.6 MB of repeated gzip members inflating to 1.6 GB) is refused at the
+/// input limit with a message saying so, within 4 GB of address space; a file larger
+/// than the limit is refused before it is read.
+#[cfg(unix)]
+#[test]
+fn input_beyond_the_limit_is_refused_with_the_limit_named() {
+    use std::io::Write;
+    let dir = tmpdir("limits");
+    let mut member = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    member.write_all(&vec![0u8; 8 << 20]).unwrap();
+    let member = member.finish().unwrap();
+    let bomb: Vec<u8> = std::iter::repeat_n(&member[..], 200).flatten().copied().collect();
+    assert!(bomb.len() < 4 << 20, "{}", bomb.len());
+    let input = dir.join("bomb.obj.gz");
+    std::fs::write(&input, &bomb).unwrap();
+    let out = dir.join("out.bin");
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(r#"ulimit -v 4000000 && exec "$0" "$1" --max-input-gib 1 -q -o "$2""#)
+        .arg(env!("CARGO_BIN_EXE_mesh-graph"))
+        .arg(&input)
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("bomb.obj.gz: gzip stream inflates to more than 1024 MiB (the input limit; raise it with --max-input-gib)"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(!out.exists());
+    // A (sparse) 1.5 GiB file against a 1 GiB limit: refused from its size.
+    let big = dir.join("big.obj");
+    std::fs::File::create(&big).unwrap().set_len(3 << 29).unwrap();
+    let o = bin().arg(&big).args(["--max-input-gib", "1", "-q", "-o"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("big.obj: larger than the input limit of 1 GiB"), "{err}");
+    let o = bin().arg(&big).args(["--max-input-gib", "0"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -9,6 +9,8 @@ pub enum LoadError {
     Empty,
     #[error("not a mesh file this tool reads (OBJ, OFF, PLY, STL, glTF/GLB, COLLADA, FBX, optionally gzipped); use --format to force one")]
     UnknownFormat,
+    #[error("gzip stream inflates to more than {} MiB (the input limit; raise it with --max-input-gib)", limit >> 20)]
+    Inflated { limit: u64 },
     #[error("gzip stream is corrupt: {0}")]
     Gzip(String),
     #[error("{format} line {line}: {message}")]

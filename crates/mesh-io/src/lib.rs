@@ -69,8 +69,17 @@ impl Format {
     }
 }
 
-/// Decompressed input is capped here; a gzip stream that inflates beyond it is refused.
-pub const MAX_DECOMPRESSED_BYTES: u64 = 8 << 30;
+/// Decompressed input is capped at this by default; a gzip stream that inflates beyond
+/// the cap is refused (`mesh-graph --max-input-gib` raises it).
+pub const MAX_DECOMPRESSED_BYTES: u64 = 4 << 30;
+
+static DECOMPRESSED_LIMIT: std::sync::atomic::AtomicU64 =
+    std::sync::atomic::AtomicU64::new(MAX_DECOMPRESSED_BYTES);
+
+/// Sets the cap on decompressed input for this process.
+pub fn set_max_decompressed_bytes(bytes: u64) {
+    DECOMPRESSED_LIMIT.store(bytes, std::sync::atomic::Ordering::Relaxed);
+}
 
 /// Reads a mesh from bytes. `name` names the mesh (file stem); `hint` is the format
 /// the file name suggests, used only when the content does not say; `force` overrides.
@@ -252,14 +261,28 @@ pub fn mesh_name(path: &Path) -> String {
 }
 
 fn gunzip(bytes: &[u8]) -> Result<Vec<u8>, LoadError> {
+    let limit = DECOMPRESSED_LIMIT.load(std::sync::atomic::Ordering::Relaxed);
+    let too_big = || LoadError::Inflated { limit };
     let mut out = Vec::new();
-    let mut dec = flate2::read::MultiGzDecoder::new(bytes).take(MAX_DECOMPRESSED_BYTES + 1);
-    dec.read_to_end(&mut out).map_err(|e| LoadError::Gzip(e.to_string()))?;
-    if out.len() as u64 > MAX_DECOMPRESSED_BYTES {
-        return Err(LoadError::Gzip(format!(
-            "it inflates to more than {} GiB",
-            MAX_DECOMPRESSED_BYTES >> 30
-        )));
+    let mut dec = flate2::read::MultiGzDecoder::new(bytes).take(limit.saturating_add(1));
+    // In steps, each reserved exactly, so that a bomb fails on the limit (with this
+    // message), not on an allocation twice its size.
+    let mut chunk = vec![0u8; 1 << 20];
+    loop {
+        let n = match dec.read(&mut chunk) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(LoadError::Gzip(e.to_string())),
+        };
+        if out.len() + n > out.capacity() {
+            let want = (out.capacity().max(1 << 20)).min(limit as usize + 1);
+            out.try_reserve_exact(want).map_err(|_| too_big())?;
+        }
+        out.extend_from_slice(&chunk[..n]);
+        if out.len() as u64 > limit {
+            return Err(too_big());
+        }
     }
     Ok(out)
 }

@@ -210,11 +210,12 @@ fn joints_n_gives_exactly_n_joints() {
         }
     }
     let vertices = contracted.graph.welded.positions.len();
-    for bad in [0, vertices + 1] {
-        let o = skeletonize::Options { joints: Some(bad), ..Default::default() };
-        let e = skeletonize::run(contracted.clone(), &o).unwrap_err().to_string();
-        assert!(e.contains(&format!("1 to {vertices} joints are possible")), "{e}");
-    }
+    let o = skeletonize::Options { joints: Some(vertices + 1), ..Default::default() };
+    let e = skeletonize::run(contracted.clone(), &o).unwrap_err().to_string();
+    assert!(e.contains(&format!("1 to {vertices} joints are possible")), "{e}");
+    let o = skeletonize::Options { joints: Some(0), ..Default::default() };
+    let e = skeletonize::run(contracted.clone(), &o).unwrap_err().to_string();
+    assert_eq!(e, "--joints 0: must be at least 1");
 }
 
 /// `--ring-embedding` (Au et al.'s refinement) moves inner joints to the centre of their

@@ -26,6 +26,31 @@ pub struct IoArgs {
     /// No progress lines on stderr (errors are still printed).
     #[arg(short, long)]
     pub quiet: bool,
+    /// Refuse input (a file, standard input, or what a .gz inflates to) larger than this
+    /// many GiB.
+    #[arg(long, value_name = "GIB", default_value = "4", value_parser = parse_max_input)]
+    pub max_input_gib: u64,
+}
+
+static MAX_INPUT: std::sync::atomic::AtomicU64 =
+    std::sync::atomic::AtomicU64::new(DEFAULT_MAX_INPUT);
+
+/// The default input limit: 4 GiB.
+pub const DEFAULT_MAX_INPUT: u64 = 4 << 30;
+
+/// The input limit in bytes (`--max-input-gib`; parsing the option sets it, so every
+/// binary with [`IoArgs`] has it without a call of its own).
+pub fn max_input_bytes() -> u64 {
+    MAX_INPUT.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+fn parse_max_input(s: &str) -> Result<u64, String> {
+    let gib: u64 = s.parse().map_err(|_| format!("`{s}` is not a whole number of GiB"))?;
+    if !(1..=1024).contains(&gib) {
+        return Err(format!("{gib}: must be 1 to 1024"));
+    }
+    MAX_INPUT.store(gib << 30, std::sync::atomic::Ordering::Relaxed);
+    Ok(gib)
 }
 
 /// An error to show the user: one line, already naming the file it is about (bad input,
@@ -74,7 +99,8 @@ pub fn chain(err: &dyn std::error::Error) -> String {
 }
 
 /// Runs a binary's body; prints the error as one line and maps it to exit code 1.
-pub fn run_main(tool: &str, body: impl FnOnce() -> Result<(), CliError>) -> ExitCode {
+pub fn run_main(tool: &'static str, body: impl FnOnce() -> Result<(), CliError>) -> ExitCode {
+    install_signal_cleanup(tool);
     match body() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -105,23 +131,42 @@ pub fn input_name(path: Option<&Path>) -> String {
     path.map_or_else(|| "<stdin>".to_string(), show_path)
 }
 
-/// Reads the whole input, from `path` or stdin.
+/// Reads the whole input, from `path` or stdin, refusing more than [`max_input_bytes`].
 pub fn read_input(path: Option<&Path>) -> Result<Vec<u8>, CliError> {
+    let limit = max_input_bytes();
+    let shown = input_name(path);
+    let too_big = || {
+        CliError::msg(format!(
+            "{shown}: larger than the input limit of {} GiB (raise it with --max-input-gib)",
+            limit >> 30
+        ))
+    };
+    let io = |e: std::io::Error| CliError::msg(format!("{shown}: {e}"));
+    let mut buf = Vec::new();
     match path {
-        Some(p) => std::fs::read(p).map_err(|e| CliError::msg(format!("{}: {e}", show_path(p)))),
+        Some(p) => {
+            let file = std::fs::File::open(p).map_err(io)?;
+            let len = file.metadata().map_err(io)?.len();
+            if len > limit {
+                return Err(too_big());
+            }
+            buf.try_reserve_exact(len as usize).map_err(|_| {
+                CliError::msg(format!("{shown}: cannot allocate {len} bytes to read it"))
+            })?;
+            file.take(limit + 1).read_to_end(&mut buf).map_err(io)?;
+        }
         None => {
             let stdin = std::io::stdin();
             if stdin.is_terminal() {
                 return Err(CliError::msg("no input: give a file, or pipe one in (see --help)"));
             }
-            let mut buf = Vec::new();
-            stdin
-                .lock()
-                .read_to_end(&mut buf)
-                .map_err(|e| CliError::msg(format!("<stdin>: {e}")))?;
-            Ok(buf)
+            stdin.lock().take(limit + 1).read_to_end(&mut buf).map_err(io)?;
         }
     }
+    if buf.len() as u64 > limit {
+        return Err(too_big());
+    }
+    Ok(buf)
 }
 
 /// Writes `bytes` to `path` atomically, or to stdout (never to a terminal).
@@ -143,18 +188,88 @@ pub fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<(), CliError> {
     }
 }
 
-/// A temporary file beside its target that deletes itself unless committed.
+/// The temporary files being written, so that a signal can remove them.
+static TEMP_FILES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn temp_files() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    TEMP_FILES.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A temporary file beside its target that deletes itself unless committed, and that a
+/// SIGINT/SIGTERM/SIGHUP deletes too (see [`install_signal_cleanup`]).
 struct TempFile {
     path: PathBuf,
     committed: bool,
 }
 
+impl TempFile {
+    fn new(path: PathBuf) -> TempFile {
+        temp_files().push(path.clone());
+        TempFile { path, committed: false }
+    }
+
+    /// Renames it over `target`; from then on it is the target, not a temporary file.
+    fn commit(&mut self, target: &Path) -> std::io::Result<()> {
+        let mut list = temp_files();
+        std::fs::rename(&self.path, target)?;
+        list.retain(|p| p != &self.path);
+        self.committed = true;
+        Ok(())
+    }
+}
+
 impl Drop for TempFile {
     fn drop(&mut self) {
         if !self.committed {
+            let mut list = temp_files();
             let _ = std::fs::remove_file(&self.path);
+            list.retain(|p| p != &self.path);
         }
     }
+}
+
+/// On SIGINT, SIGTERM or SIGHUP: removes every temporary file being written, says so on
+/// stderr and exits with 128 + the signal's number. SIGXFSZ (the file size limit) is
+/// caught so that the write fails with "File too large" and the usual error path removes
+/// the file. Only SIGKILL (and a power cut) can leave a `.NAME.PID.tmp` beside a target.
+/// [`run_main`] installs it; it is idempotent.
+pub fn install_signal_cleanup(tool: &'static str) {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        #[cfg(unix)]
+        {
+            use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM, SIGXFSZ};
+            let Ok(mut signals) =
+                signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP, SIGXFSZ])
+            else {
+                return;
+            };
+            let spawned = std::thread::Builder::new().name("signals".into()).spawn(move || {
+                for sig in signals.forever() {
+                    if sig == SIGXFSZ {
+                        continue;
+                    }
+                    let list = temp_files();
+                    for p in list.iter() {
+                        let _ = std::fs::remove_file(p);
+                    }
+                    let name = match sig {
+                        SIGINT => "SIGINT",
+                        SIGTERM => "SIGTERM",
+                        _ => "SIGHUP",
+                    };
+                    eprintln!(
+                        "{tool}: interrupted by {name}; {} partial file(s) removed",
+                        list.len()
+                    );
+                    std::process::exit(128 + sig);
+                }
+            });
+            drop(spawned);
+        }
+        #[cfg(not(unix))]
+        let _ = tool;
+    });
 }
 
 /// Writes to a sibling temporary file, then renames it over `path`.
@@ -191,7 +306,7 @@ pub fn write_atomic_with(
     let mut tmp_name = std::ffi::OsString::from(".");
     tmp_name.push(file_name);
     tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let mut tmp = TempFile { path: dir.join(tmp_name), committed: false };
+    let mut tmp = TempFile::new(dir.join(tmp_name));
     {
         let file = std::fs::File::create(&tmp.path).map_err(err)?;
         let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
@@ -199,8 +314,13 @@ pub fn write_atomic_with(
         let file = w.into_inner().map_err(|e| err(e.into_error()))?;
         file.sync_all().map_err(err)?;
     }
-    std::fs::rename(&tmp.path, path).map_err(err)?;
-    tmp.committed = true;
+    // Test hook: hold the finished temporary file this long before the rename, so that a
+    // test can signal the process mid-write.
+    if let Some(ms) = std::env::var("MESHRIG_TEST_STALL_WRITE_MS").ok().and_then(|v| v.parse().ok())
+    {
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+    }
+    tmp.commit(path).map_err(err)?;
     Ok(())
 }
 

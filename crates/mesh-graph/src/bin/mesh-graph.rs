@@ -67,6 +67,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         ..Default::default()
     };
     mesh_graph::check_options(&options).map_err(|e| CliError::usage(&e))?;
+    mesh_io::set_max_decompressed_bytes(stage_cli::max_input_bytes());
     let bytes = stage_cli::read_input(path)?;
     if bytes.starts_with(&rig_ir::MAGIC) {
         let what = match rig_ir::peek_header(&bytes) {

@@ -61,7 +61,20 @@ fn bad_frames_and_options_are_refused_without_output() {
     let mut broken = good.clone();
     broken.influences[0].weight *= 0.5;
     let rig_frame = rig_ir::encode_frame(&good).unwrap();
-    let cases: [(Vec<u8>, &str); 4] = [
+    // Found by the `frame` fuzz target: a NaN in the mirror plane (which orients the bind
+    // frames) passed validation.
+    let mut mirror = good.clone();
+    mirror.skeleton.report.mirror = Some(rig_ir::MirrorReport {
+        point: [0.0; 3],
+        normal: [f64::NAN, 0.0, 0.0],
+        residual: 0.0,
+        used: true,
+    });
+    let cases: [(Vec<u8>, &str); 5] = [
+        (
+            rig_ir::encode_unvalidated(&mirror).unwrap(),
+            "mirror plane's normal is not a unit vector",
+        ),
         (rig_ir::encode_unvalidated(&broken).unwrap(), "rig frame is invalid"),
         (rig_ir::encode_frame(&good.skeleton).unwrap(), "expected a rig frame, got a skeleton"),
         (rig_frame[..rig_frame.len() / 2].to_vec(), "<stdin>"),

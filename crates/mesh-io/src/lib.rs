@@ -14,6 +14,7 @@ mod gltf;
 mod obj;
 mod off;
 mod ply;
+pub mod skeleton_file;
 mod stl;
 
 use std::io::Read;

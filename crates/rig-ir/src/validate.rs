@@ -21,6 +21,8 @@ pub enum ValidationError {
     LengthMismatch { what: &'static str, got: usize, expected: usize },
     #[error("edge {index} ({a}, {b}) is not ordered a < b, or not sorted and unique")]
     BadEdge { index: usize, a: u32, b: u32 },
+    #[error("the mirror plane's normal is not a unit vector or its residual is not finite")]
+    BadMirror,
     #[error("up axis {0} is not 0, 1 or 2")]
     BadAxis(u8),
     #[error("scale {0} is not a positive finite number")]
@@ -246,6 +248,14 @@ impl Validate for Skeleton {
         let bad = |joint: usize, why: String| Err(ValidationError::BadJoint { joint, why });
         if self.joints.is_empty() {
             return bad(0, "the skeleton has no joints".into());
+        }
+        // The writers orient bind frames by the mirror plane: it must be a plane.
+        if let Some(m) = &self.report.mirror {
+            let unit = (m.normal.iter().map(|c| c * c).sum::<Real>().sqrt() - 1.0).abs() < 1e-6;
+            if !(unit && m.residual.is_finite()) {
+                return Err(ValidationError::BadMirror);
+            }
+            within("mirror plane point", &[m.point], NORMALIZED_LIMIT.max(USER_LIMIT))?;
         }
         if self.joint_of_vertex.len() != n {
             return Err(ValidationError::LengthMismatch {

@@ -34,7 +34,8 @@
 pub mod heat;
 pub mod islands;
 pub mod pieces;
-pub mod skeleton_file;
+/// Skeleton files (JSON, COLLADA, glTF) are read by `mesh-io`; re-exported here.
+pub use mesh_io::skeleton_file;
 
 use rig_geom::{add, dist2, dot, scale, sub, Aabb, Graph, Heap, KdTree, Real, Vec3};
 use rig_ir::{

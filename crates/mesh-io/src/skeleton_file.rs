@@ -41,13 +41,18 @@ pub const MAX_FILE_JOINTS: usize = 10_000;
 
 /// Reads the joints of a skeleton file, ordered parents first with the root at 0.
 pub fn read(path: &Path) -> Result<Vec<FileJoint>, SkeletonFileError> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    let bytes = std::fs::read(path)?;
-    let joints = match ext.as_str() {
-        "json" => from_json(&serde_json::from_slice(&bytes)?)?,
-        "dae" => from_collada(std::str::from_utf8(&bytes).map_err(|_| content("not UTF-8 text"))?)?,
-        "gltf" => from_gltf(&serde_json::from_slice(&bytes)?)?,
-        "glb" => from_gltf(&serde_json::from_slice(glb_json(&bytes)?)?)?,
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    read_bytes(&std::fs::read(path)?, ext)
+}
+
+/// [`read`] of a file's bytes, its format named by its extension (`json`, `dae`, `gltf`,
+/// `glb`, any case).
+pub fn read_bytes(bytes: &[u8], ext: &str) -> Result<Vec<FileJoint>, SkeletonFileError> {
+    let joints = match ext.to_ascii_lowercase().as_str() {
+        "json" => from_json(&serde_json::from_slice(bytes)?)?,
+        "dae" => from_collada(std::str::from_utf8(bytes).map_err(|_| content("not UTF-8 text"))?)?,
+        "gltf" => from_gltf(&serde_json::from_slice(bytes)?)?,
+        "glb" => from_gltf(&serde_json::from_slice(glb_json(bytes)?)?)?,
         _ => return Err(SkeletonFileError::UnknownFormat),
     };
     // Transforms that overflow (nested scales of 1e308) give NaN or infinite positions.
@@ -136,7 +141,7 @@ fn numbers(text: &str, want: usize, what: &str) -> Result<Vec<Real>, SkeletonFil
 /// nearest JOINT ancestor; positions from the scene's node transforms (which a skinned
 /// document sets to the bind pose).
 pub fn from_collada(text: &str) -> Result<Vec<FileJoint>, SkeletonFileError> {
-    let doc = mesh_io::parse_xml(text).map_err(|e| content(format!("not usable XML: {e}")))?;
+    let doc = crate::parse_xml(text).map_err(|e| content(format!("not usable XML: {e}")))?;
     let scene = doc
         .descendants()
         .find(|n| n.has_tag_name("visual_scene"))

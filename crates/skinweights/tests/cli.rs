@@ -204,7 +204,7 @@ fn a_skeleton_outside_the_mesh_and_a_one_triangle_mesh_are_refused() {
     assert_eq!(
         err.trim(),
         format!(
-            "skinweights: error: {}: no bone of the skeleton lies inside the mesh; is the skeleton in the mesh's coordinates?",
+            "skinweights: error: {}: no bone of the skeleton lies inside the mesh; is the skeleton in the mesh's coordinates? (against the mesh of <stdin>)",
             p.display()
         )
     );

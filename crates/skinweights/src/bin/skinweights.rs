@@ -122,8 +122,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 }
             };
             log.info(format_args!("{} joints from {file_shown}", joints.len()));
+            // A skeleton that does not fit the mesh may be either file's fault (a skeleton in
+            // other units, or a damaged frame): name the skeleton file and the mesh.
             skinweights::with_skeleton_file(contracted, &joints, &file_shown, &options).map_err(
-                |e| CliError::about(if e.is_about_skeleton() { &file_shown } else { &shown }, &e),
+                |e| {
+                    if e.is_about_skeleton() {
+                        CliError::msg(format!(
+                            "{file_shown}: {} (against the mesh of {shown})",
+                            stage_cli::chain(&e)
+                        ))
+                    } else {
+                        CliError::about(&shown, &e)
+                    }
+                },
             )?
         }
     };

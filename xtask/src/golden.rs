@@ -4,11 +4,11 @@
 
 use std::process::Command;
 
-use crate::{build_release, root, run_ok};
+use crate::{build_release, root, run_ok, USAGE_ERROR};
 
 pub fn run(args: &[String]) -> Result<(), String> {
     if let Some(a) = args.first() {
-        return Err(format!("unexpected argument `{a}`"));
+        return Err(format!("{USAGE_ERROR}unexpected argument `{a}`"));
     }
     let bin = build_release(&[
         "mesh-graph",

@@ -39,8 +39,17 @@ tasks:
                                           ../shared/tools/score_rig.py (markdown tables)
 ";
 
+/// Prefix of a task's error that is about its arguments (exit 2, not 1).
+pub const USAGE_ERROR: &str = "usage: ";
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    // `cargo xtask TASK --help`: the usage of every task (score forwards its other
+    // options to skinweights, but not this one).
+    if args.len() > 1 && args[1..].iter().any(|a| a == "-h" || a == "--help") {
+        print!("{USAGE}");
+        return ExitCode::SUCCESS;
+    }
     let result = match args.first().map(String::as_str) {
         Some("pipeline") => pipeline::run(&args[1..]),
         Some("bench") => bench::run(&args[1..]),
@@ -61,10 +70,16 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("xtask: error: {e}");
-            ExitCode::from(1)
-        }
+        Err(e) => match e.strip_prefix(USAGE_ERROR) {
+            Some(usage) => {
+                eprint!("xtask: error: {usage}\n\n{USAGE}");
+                ExitCode::from(2)
+            }
+            None => {
+                eprintln!("xtask: error: {e}");
+                ExitCode::from(1)
+            }
+        },
     }
 }
 

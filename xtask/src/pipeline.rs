@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
-use crate::{build_release, existing_stages, root, run_ok};
+use crate::{build_release, existing_stages, root, run_ok, USAGE_ERROR};
 
 struct Args {
     mesh: PathBuf,
@@ -45,7 +45,8 @@ fn parse(args: &[String]) -> Result<Args, String> {
     let mut extra = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
-        let mut value = |what: &str| it.next().cloned().ok_or(format!("{a} needs {what}"));
+        let mut value =
+            |what: &str| it.next().cloned().ok_or(format!("{USAGE_ERROR}{a} needs {what}"));
         if let Some(&(_, stage, to, what)) = FORWARDED.iter().find(|f| f.0 == a) {
             extra.push((stage, to.to_string()));
             if let Some(what) = what {
@@ -56,9 +57,9 @@ fn parse(args: &[String]) -> Result<Args, String> {
         match a.as_str() {
             "-o" | "--output" => out = Some(PathBuf::from(value("a path")?)),
             "--keep" => keep = Some(PathBuf::from(value("a directory")?)),
-            s if s.starts_with('-') => return Err(format!("unknown option `{s}`")),
+            s if s.starts_with('-') => return Err(format!("{USAGE_ERROR}unknown option `{s}`")),
             s if mesh.is_none() => mesh = Some(PathBuf::from(s)),
-            s => return Err(format!("unexpected argument `{s}`")),
+            s => return Err(format!("{USAGE_ERROR}unexpected argument `{s}`")),
         }
     }
     let mesh = mesh.unwrap_or_else(|| root().join("fixtures/cat_lowres.obj"));

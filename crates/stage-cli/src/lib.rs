@@ -1,11 +1,12 @@
 //! What every meshrig binary shares.
 //!
-//! - input from a path or stdin (refusing an interactive terminal), output to `-o PATH`
-//!   or stdout (refusing to write binary to a terminal);
+//! - input from a path or stdin (refusing an interactive terminal), at most
+//!   `--max-input-gib`; output to `-o PATH` or stdout (refusing to write binary to a
+//!   terminal);
 //! - atomic file output: a temporary file beside the target, renamed into place only
-//!   when everything was written, removed otherwise;
-//! - one line on stderr per error, prefixed by the tool's name; exit code 1 for bad
-//!   input, 2 for usage (clap's own);
+//!   when everything was written, removed otherwise — also on SIGINT, SIGTERM, SIGHUP;
+//! - one line on stderr per error (control characters escaped), prefixed by the tool's
+//!   name; exit code 1 for bad input, 2 for usage (clap's, and option values out of range);
 //! - progress lines on stderr unless `--quiet`.
 
 use std::fmt::Display;
@@ -98,7 +99,8 @@ pub fn chain(err: &dyn std::error::Error) -> String {
     s.replace('\n', " ")
 }
 
-/// Runs a binary's body; prints the error as one line and maps it to exit code 1.
+/// Runs a binary's body; prints the error as one line and maps it to exit code 1 (bad
+/// input) or 2 (bad usage). Installs the signal cleanup of partial output files first.
 pub fn run_main(tool: &'static str, body: impl FnOnce() -> Result<(), CliError>) -> ExitCode {
     install_signal_cleanup(tool);
     match body() {

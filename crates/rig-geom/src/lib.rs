@@ -11,6 +11,7 @@ mod kdtree;
 mod mat4;
 mod mirror;
 mod pieces;
+mod union_find;
 
 pub use bvh::TriangleBvh;
 pub use frames::{bind_frames, local_frames, quaternion_of, rotation_of_quaternion, UpAxis};
@@ -23,6 +24,7 @@ pub use mat4::{
 };
 pub use mirror::{mirror_plane, MirrorPlane};
 pub use pieces::{components, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT};
+pub use union_find::UnionFind;
 
 pub type Real = f64;
 pub type Vec3 = [Real; 3];

@@ -16,31 +16,16 @@ pub const PIECE_MAX_EXTENT: Real = 0.1;
 /// Connected components of the triangles: for every vertex its component, and the number
 /// of components (a vertex no triangle uses is a component of its own).
 pub fn components(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usize) {
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            let up = parent[parent[x as usize] as usize];
-            parent[x as usize] = up;
-            x = up;
-        }
-        x
-    }
+    let mut sets = crate::UnionFind::new(n);
     for t in triangles {
-        let r0 = find(&mut parent, t[0]);
-        for &v in &t[1..] {
-            let r = find(&mut parent, v);
-            if r != r0 {
-                // The smaller root wins: labels do not depend on the union order's details.
-                let (lo, hi) = if r < r0 { (r, r0) } else { (r0, r) };
-                parent[hi as usize] = lo;
-            }
-        }
+        sets.union(t[0], t[1]);
+        sets.union(t[0], t[2]);
     }
     let mut label = vec![u32::MAX; n];
     let mut count = 0u32;
     let mut comp = vec![0u32; n];
     for v in 0..n {
-        let r = find(&mut parent, v as u32) as usize;
+        let r = sets.find(v as u32) as usize;
         if label[r] == u32::MAX {
             label[r] = count;
             count += 1;
@@ -85,6 +70,17 @@ pub fn small_pieces(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec<u32>>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A triangle whose first corner has the largest root: the old inline union joined
+    /// its second corner and then re-pointed the first corner's stale root at the third,
+    /// splitting it off again (camel_b's and alligator's raw OBJ triangles count 2 parts).
+    #[test]
+    fn a_triangle_is_one_component_whatever_its_corner_order() {
+        let (comp, count) = components(4, &[[3, 1, 2]]);
+        assert_eq!(count, 2);
+        assert_eq!((comp[1], comp[2], comp[3]), (comp[1], comp[1], comp[1]));
+        assert_ne!(comp[0], comp[1]);
+    }
 
     /// A tetrahedron of size `s` at `o`, its vertices numbered from `base`.
     fn tetra(o: Vec3, s: Real, base: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {

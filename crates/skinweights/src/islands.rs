@@ -27,15 +27,7 @@ pub(crate) fn remove_islands(
     part: &[u32],
 ) -> (Vec<u32>, u64) {
     let m = influences.len();
-    let mut parent: Vec<u32> = (0..m as u32).collect();
-    fn find(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            let up = parent[parent[x as usize] as usize];
-            parent[x as usize] = up;
-            x = up;
-        }
-        x
-    }
+    let mut sets = rig_geom::UnionFind::new(m);
     let range = |i: u32| offsets[i as usize] as usize..offsets[i as usize + 1] as usize;
     for [a, b] in edges {
         for ea in range(a) {
@@ -46,11 +38,7 @@ pub(crate) fn remove_islands(
             for eb in range(b) {
                 let y = influences[eb];
                 if y.joint == x.joint && y.weight > THRESHOLD {
-                    let (ra, rb) = (find(&mut parent, ea as u32), find(&mut parent, eb as u32));
-                    if ra != rb {
-                        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-                        parent[hi as usize] = lo;
-                    }
+                    sets.union(ea as u32, eb as u32);
                 }
             }
         }
@@ -66,13 +54,13 @@ pub(crate) fn remove_islands(
     let mut mass = vec![0.0; m];
     for e in 0..m {
         if influences[e].weight > THRESHOLD {
-            let r = find(&mut parent, e as u32) as usize;
+            let r = sets.find(e as u32) as usize;
             mass[r] += influences[e].weight;
         }
     }
     let mut best: rig_geom::FastMap<(u32, u32), (Real, u32)> = Default::default();
     for e in 0..m {
-        if influences[e].weight > THRESHOLD && parent[e] == e as u32 {
+        if influences[e].weight > THRESHOLD && sets.find(e as u32) == e as u32 {
             let key = (influences[e].joint, part[vertex_of[e] as usize]);
             let cand = (mass[e], e as u32);
             let slot = best.entry(key).or_insert(cand);
@@ -85,7 +73,7 @@ pub(crate) fn remove_islands(
     let mut drop = vec![false; m];
     for e in 0..m {
         if influences[e].weight > THRESHOLD {
-            let r = find(&mut parent, e as u32);
+            let r = sets.find(e as u32);
             let key = (influences[e].joint, part[vertex_of[e] as usize]);
             drop[e] = best.get(&key).is_some_and(|b| b.1 != r && mass[r as usize] < MINOR * b.0);
         }

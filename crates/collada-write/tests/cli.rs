@@ -168,9 +168,11 @@ fn signals_and_size_limits_mid_write_leave_no_partial_file() {
             .spawn()
             .unwrap();
         child.stdin.take().unwrap().write_all(&frame).unwrap();
-        let start = std::time::Instant::now();
+        // Up to 4000 polls of 5 ms for the temporary file to appear.
+        let mut polls = 0;
         while left_over(&d).is_empty() {
-            assert!(start.elapsed().as_secs() < 20, "no temporary file appeared");
+            polls += 1;
+            assert!(polls < 4000, "no temporary file appeared");
             std::thread::sleep(std::time::Duration::from_millis(5));
         }
         let tmp_name = left_over(&d).remove(0);

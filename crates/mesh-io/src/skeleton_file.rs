@@ -426,10 +426,11 @@ mod tests {
         assert!(p[0].abs() < 1e-6 && (p[1] - 2.0).abs() < 1e-6, "{p:?}");
     }
 
-    /// 999 chains of 10 joints under one root (took over 20 s when every joint searched
-    /// the skin for each ancestor): parents and world positions along each chain.
+    /// 999 chains of 10 joints under one root (over 20 s when every joint searched the
+    /// skin for each ancestor; now one breadth-first pass): parents and world positions
+    /// along each chain.
     #[test]
-    fn a_wide_deep_gltf_skeleton_reads_in_linear_time() {
+    fn a_wide_deep_gltf_skeleton_gets_every_parent_and_position() {
         let (chains, len) = (999usize, 10usize);
         let mut nodes = vec![
             serde_json::json!({"children": (0..chains).map(|c| 1 + c * len).collect::<Vec<_>>()}),

@@ -416,3 +416,61 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+/// An axis on the command line (`--up-axis x|y|z`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl Axis {
+    pub fn up(self) -> rig_geom::UpAxis {
+        match self {
+            Axis::X => rig_geom::UpAxis::X,
+            Axis::Y => rig_geom::UpAxis::Y,
+            Axis::Z => rig_geom::UpAxis::Z,
+        }
+    }
+}
+
+/// Options both writers (`collada-write`, `gltf-write`) take.
+#[derive(Debug, Clone, clap::Args)]
+pub struct WriterArgs {
+    /// Add a one-second clip that bends every joint with a parent and a child.
+    #[arg(long)]
+    pub demo_animation: bool,
+    /// How far the demo clip bends each joint, in degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 30.0,
+        requires = "demo_animation",
+        allow_negative_numbers = true
+    )]
+    pub demo_degrees: f64,
+    /// The mesh's up axis: COLLADA records it as <up_axis> (the data is never rotated),
+    /// glTF turns the model so that it is +y [default: the axis the mesh file declared
+    /// (glTF, COLLADA, FBX), else y].
+    #[arg(long, value_enum, value_name = "AXIS")]
+    pub up_axis: Option<Axis>,
+    /// Metres per unit of the mesh's coordinates: COLLADA records it as <unit>, glTF
+    /// scales the model to metres [default: what the mesh file declared, else 1].
+    #[arg(long, value_name = "METERS")]
+    pub unit_meter: Option<f64>,
+}
+
+impl WriterArgs {
+    /// The values clap cannot check: a usage error naming the option.
+    pub fn check(&self) -> Result<(), CliError> {
+        let usage = |m: String| Err(CliError { message: m, usage: true });
+        if let Some(m) = self.unit_meter.filter(|m| !(m.is_finite() && *m > 0.0)) {
+            return usage(format!("--unit-meter {m}: must be a positive number"));
+        }
+        if !self.demo_degrees.is_finite() {
+            return usage(format!("--demo-degrees {}: must be finite", self.demo_degrees));
+        }
+        Ok(())
+    }
+}

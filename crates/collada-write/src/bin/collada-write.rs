@@ -3,17 +3,10 @@
 use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
 
-use clap::{Parser, ValueEnum};
-use collada_write::{Options, UpAxis, Version};
+use clap::Parser;
+use collada_write::{Options, Version};
 use rig_ir::Rig;
-use stage_cli::{input_name, CliError, IoArgs, Log};
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum Up {
-    X,
-    Y,
-    Z,
-}
+use stage_cli::{input_name, Axis, CliError, IoArgs, Log, WriterArgs};
 
 /// Stage 5 of meshrig: write a rig frame (from `skinweights`) as a skinned COLLADA document
 /// that Blender, Assimp-based engines, three.js, Maya and 3ds Max import: the original mesh
@@ -29,26 +22,8 @@ struct Cli {
     /// COLLADA version to write [1.5.0, 1.4.1 (older importers, OpenSceneGraph)].
     #[arg(long, value_name = "VERSION", default_value = "1.5.0", value_parser = parse_version)]
     version: Version,
-    /// Add a one-second clip that bends every joint with a parent and a child.
-    #[arg(long)]
-    demo_animation: bool,
-    /// How far the demo clip bends each joint, in degrees.
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 30.0,
-        requires = "demo_animation",
-        allow_negative_numbers = true
-    )]
-    demo_degrees: f64,
-    /// The mesh's up axis, written as <up_axis> (the data is never rotated) [default: the
-    /// axis the mesh file declared (glTF, COLLADA), else y].
-    #[arg(long, value_enum, value_name = "AXIS")]
-    up_axis: Option<Up>,
-    /// Metres per unit of the mesh's coordinates, written as <unit> [default: what the
-    /// mesh file declared (glTF, COLLADA), else 1].
-    #[arg(long, value_name = "METERS")]
-    unit_meter: Option<f64>,
+    #[command(flatten)]
+    writer: WriterArgs,
     /// Name of that unit [default: meter, centimeter, millimeter, inch or foot by the
     /// number of metres, else unit].
     #[arg(long, value_name = "NAME")]
@@ -134,18 +109,11 @@ fn utc_from_epoch(secs: i64) -> String {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Some(m) = cli.unit_meter.filter(|m| !(m.is_finite() && *m > 0.0)) {
-        eprintln!("collada-write: error: --unit-meter {m}: must be a positive number");
-        return ExitCode::from(2);
-    }
-    if !cli.demo_degrees.is_finite() {
-        eprintln!("collada-write: error: --demo-degrees {}: must be finite", cli.demo_degrees);
-        return ExitCode::from(2);
-    }
     stage_cli::run_main("collada-write", || run(cli))
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
+    cli.writer.check()?;
     let log = Log::new("collada-write", cli.io.quiet);
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
@@ -163,20 +131,16 @@ fn run(cli: Cli) -> Result<(), CliError> {
     };
     let rig: Rig = stage_cli::read_frame(path)?;
     let declared = Options::for_mesh(&rig.skeleton.contracted.graph.source);
-    let unit_meter = cli.unit_meter.unwrap_or(declared.unit_meter);
+    let w = &cli.writer;
+    let unit_meter = w.unit_meter.unwrap_or(declared.unit_meter);
     let options = Options {
         version: cli.version,
-        demo_animation: cli.demo_animation,
-        demo_degrees: cli.demo_degrees,
+        demo_animation: w.demo_animation,
+        demo_degrees: w.demo_degrees,
         created,
         unit_name: cli.unit_name.unwrap_or_else(|| collada_write::unit_name_for(unit_meter).into()),
         unit_meter,
-        up_axis: match cli.up_axis {
-            Some(Up::X) => UpAxis::X,
-            Some(Up::Y) => UpAxis::Y,
-            Some(Up::Z) => UpAxis::Z,
-            None => declared.up_axis,
-        },
+        up_axis: w.up_axis.map_or(declared.up_axis, Axis::up),
     };
     let write = |w: &mut dyn Write| {
         collada_write::write_document(&rig, &options, w).map_err(std::io::Error::other)

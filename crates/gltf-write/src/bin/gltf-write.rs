@@ -6,16 +6,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
 use gltf_write::Options;
-use rig_geom::UpAxis;
 use rig_ir::Rig;
-use stage_cli::{input_name, CliError, IoArgs, Log};
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum Up {
-    X,
-    Y,
-    Z,
-}
+use stage_cli::{input_name, Axis, CliError, IoArgs, Log, WriterArgs};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Format {
@@ -44,26 +36,8 @@ struct Cli {
     /// written beside it, with the same name ending in .bin.
     #[arg(long, value_enum, value_name = "FORMAT")]
     format: Option<Format>,
-    /// Add a one-second clip that bends every joint with a parent and a child.
-    #[arg(long)]
-    demo_animation: bool,
-    /// How far the demo clip bends each joint, in degrees.
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 30.0,
-        requires = "demo_animation",
-        allow_negative_numbers = true
-    )]
-    demo_degrees: f64,
-    /// The mesh's up axis; the model is turned so that it is +y in the file [default: the
-    /// axis the mesh file declared (glTF, COLLADA), else y].
-    #[arg(long, value_enum, value_name = "AXIS")]
-    up_axis: Option<Up>,
-    /// Metres per unit of the mesh's coordinates; the model is scaled to metres [default:
-    /// what the mesh file declared (glTF, COLLADA), else 1].
-    #[arg(long, value_name = "METERS")]
-    unit_meter: Option<f64>,
+    #[command(flatten)]
+    writer: WriterArgs,
     /// Print the version of gltf-write.
     #[arg(short = 'V', long = "tool-version", action = clap::ArgAction::Version)]
     tool_version: Option<bool>,
@@ -71,14 +45,6 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Some(m) = cli.unit_meter.filter(|m| !(m.is_finite() && *m > 0.0)) {
-        eprintln!("gltf-write: error: --unit-meter {m}: must be a positive number");
-        return ExitCode::from(2);
-    }
-    if !cli.demo_degrees.is_finite() {
-        eprintln!("gltf-write: error: --demo-degrees {}: must be finite", cli.demo_degrees);
-        return ExitCode::from(2);
-    }
     if cli.format == Some(Format::Gltf) && cli.io.output.is_none() {
         eprintln!(
             "gltf-write: error: --format gltf writes two files (.gltf and .bin): give -o FILE.gltf"
@@ -101,6 +67,7 @@ fn bin_path(gltf: &Path) -> PathBuf {
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
+    cli.writer.check()?;
     let log = Log::new("gltf-write", cli.io.quiet);
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
@@ -113,16 +80,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let rig: Rig = stage_cli::read_frame(path)?;
     let src = &rig.skeleton.contracted.graph.source;
     let declared = Options::for_mesh(src);
+    let w = &cli.writer;
     let options = Options {
-        demo_animation: cli.demo_animation,
-        demo_degrees: cli.demo_degrees,
-        up_axis: match cli.up_axis {
-            Some(Up::X) => UpAxis::X,
-            Some(Up::Y) => UpAxis::Y,
-            Some(Up::Z) => UpAxis::Z,
-            None => declared.up_axis,
-        },
-        unit_meter: cli.unit_meter.unwrap_or(declared.unit_meter),
+        demo_animation: w.demo_animation,
+        demo_degrees: w.demo_degrees,
+        up_axis: w.up_axis.map_or(declared.up_axis, Axis::up),
+        unit_meter: w.unit_meter.unwrap_or(declared.unit_meter),
     };
     let doc = gltf_write::build(&rig, &options).map_err(|e| CliError::about(&shown, &e))?;
     let bytes = match (format, out) {

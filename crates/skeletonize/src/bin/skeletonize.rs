@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
 use rig_ir::Contracted;
-use stage_cli::{input_name, CliError, IoArgs, Log};
+use stage_cli::{input_name, Axis, CliError, IoArgs, Log};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum Root {
@@ -13,13 +13,6 @@ enum Root {
     Centre,
     /// The joint whose region has the largest volume (the paper's rule).
     Volume,
-}
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum Axis {
-    X,
-    Y,
-    Z,
 }
 
 /// Stage 3 of meshrig: collapse the contracted mesh to a curve skeleton (Au et al. 2008),

@@ -253,7 +253,9 @@ pub struct Contracted {
 /// One joint of the skeleton.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Joint {
-    /// Unique, `[A-Za-z_][A-Za-z0-9_]*`.
+    /// Unique: `root`, `joint_N` (`joint_N_L`/`_R` for mirrored pairs), a name of the
+    /// naming scheme `skeletonize` chose (`Hips`, `LeftForeArm`, `upper_arm.L`), or any
+    /// name a skeleton file gave.
     #[serde(deserialize_with = "crate::bounded::string")]
     pub name: String,
     /// In the user's units.
@@ -309,6 +311,51 @@ pub struct SkeletonReport {
     /// Curve-skeleton edges removed to make a tree (joint indices after renumbering are
     /// not stable for removed edges, so these are the two joints' positions, user units).
     pub loops_cut: Vec<[[Real; 3]; 2]>,
+    /// What kind of body the skeleton was recognised as, and how it was named.
+    pub body: Option<BodyReport>,
+}
+
+/// The kind of body a skeleton is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BodyKind {
+    /// Two legs down, two arms, a head.
+    Biped,
+    /// Four legs, a head, a tail when present.
+    Quadruped,
+    /// A palm with four or five fingers.
+    Hand,
+    /// None of these.
+    Other,
+}
+
+impl BodyKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            BodyKind::Biped => "biped",
+            BodyKind::Quadruped => "quadruped",
+            BodyKind::Hand => "hand",
+            BodyKind::Other => "other",
+        }
+    }
+}
+
+/// How `skeletonize` classified and named the skeleton.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BodyReport {
+    pub kind: BodyKind,
+    /// 0 to 1: how well the skeleton fits the kind (1 for a kind forced by the user).
+    pub confidence: Real,
+    /// The body's up and forward (the way it faces) directions, unit vectors; its left is
+    /// up × forward.
+    pub up: [Real; 3],
+    pub forward: [Real; 3],
+    /// The naming scheme used (`mixamo`, `unity`, `blender`), or empty when the joints kept
+    /// their generic names.
+    pub scheme: String,
+    /// Joints merged into a neighbour along a chain, and joints added (split off a bone),
+    /// to give each named chain its joints.
+    pub merged: u64,
+    pub added: u64,
 }
 
 /// A mirror plane `dot(p − point, normal) = 0` (user units) and its residual: the mean

@@ -33,6 +33,7 @@
 
 mod collapse;
 mod embed;
+mod naming;
 mod nodes;
 mod phase1;
 mod simplify;
@@ -43,6 +44,8 @@ mod tree;
 
 use rig_geom::{dist, Graph, InsideTester, Real, Vec3};
 use rig_ir::{Contracted, Joint, Skeleton, SkeletonReport};
+
+pub use naming::{KindChoice, Scheme};
 
 use embed::Surface;
 use nodes::Nodes;
@@ -108,6 +111,11 @@ pub struct Options {
     /// Exactly this many joints: from the full curve skeleton, the shortest bone is merged
     /// (child into parent) until the count is reached (replaces chain/spur simplification).
     pub joints: Option<usize>,
+    /// What kind of body to name the skeleton as (see the `naming` module); not with an
+    /// exact `joints` count or `keep_curve_skeleton`.
+    pub kind: KindChoice,
+    /// How a biped's or quadruped's joints are named.
+    pub scheme: Scheme,
 }
 
 impl Default for Options {
@@ -129,6 +137,8 @@ impl Default for Options {
             tip_persistence: 2.0,
             ring_embedding: false,
             full_collapse: false,
+            kind: KindChoice::Auto,
+            scheme: Scheme::Mixamo,
         }
     }
 }
@@ -465,7 +475,6 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             joints[joint_of[v as usize] as usize].vertices.extend(piece);
         }
     }
-    let mut joint_of_vertex = vec![0u32; n];
     let sides = match plane.filter(|_| !mirror_pairs.is_empty()) {
         Some(p) => symmetry::side_names(&joints, &mirror_pairs, &p, g.normalization, up_axis),
         None => vec![""; joints.len()],
@@ -484,6 +493,47 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
             0 => "root".to_string(),
             _ => format!("joint_{}{}", base[j], sides[j]),
         };
+    }
+    // Bipeds and quadrupeds get names that retargeting tools know, rooted at the hips.
+    let mut body = None;
+    if options.joints.is_none() && !options.keep_curve_skeleton {
+        let given = options.up_axis.is_some() || g.source.up_axis.is_some();
+        let named = naming::name_skeleton(
+            joints,
+            orig,
+            g.normalization,
+            (up_axis, given),
+            used.as_ref(),
+            options.kind,
+            options.scheme,
+        );
+        joints = match named {
+            Ok(named) => {
+                if !named.report.scheme.is_empty() {
+                    let keep = |[a, b]: [u32; 2]| {
+                        let (a, b) = (named.new_index[a as usize], named.new_index[b as usize]);
+                        let generic = |k: u32| named.joints[k as usize].name.starts_with("joint_");
+                        (a != u32::MAX && b != u32::MAX && generic(a) && generic(b))
+                            .then_some([a, b])
+                    };
+                    // Named pairs are mirror images where the plane is the body's own.
+                    let left = rig_geom::cross(named.report.up, named.report.forward);
+                    let symmetric = !mirror_pairs.is_empty()
+                        && used.is_some_and(|p| rig_geom::dot(p.normal, left).abs() > 0.9);
+                    mirror_pairs = mirror_pairs.iter().filter_map(|&p| keep(p)).collect();
+                    if symmetric {
+                        mirror_pairs.extend(named.pairs);
+                    }
+                    mirror_pairs.sort_unstable();
+                }
+                body = Some(named.report);
+                named.joints
+            }
+            Err(joints) => joints,
+        };
+    }
+    let mut joint_of_vertex = vec![0u32; n];
+    for (j, joint) in joints.iter_mut().enumerate() {
         joint.vertices.sort_unstable();
         for &v in &joint.vertices {
             joint_of_vertex[v as usize] = j as u32;
@@ -520,6 +570,7 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
         }),
         mirror_pairs,
         loops_cut,
+        body,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
 }

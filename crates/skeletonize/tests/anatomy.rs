@@ -81,9 +81,23 @@ fn the_root_is_in_the_torso() {
             eprintln!(
                 "{name:<22} {rule:?}: inside {inside}, eccentricity {e:.3}, thickness {t:.3}"
             );
+            // A quadruped's root is its hips, where the hind legs meet the spine (at the
+            // rear: not central on the surface).
+            let quadruped =
+                s.report.body.as_ref().is_some_and(|b| b.kind == rig_ir::BodyKind::Quadruped);
+            if quadruped {
+                assert_eq!(s.joints[0].name, "Hips", "{name}");
+                for leg in ["LeftUpLeg", "RightUpLeg"] {
+                    let k = s.joints.iter().position(|j| j.name == leg).unwrap();
+                    assert_eq!(s.joints[k].parent, Some(0), "{name}: {leg}");
+                }
+            }
             if rule == RootRule::Centre {
                 assert!(inside, "{name}: the root is outside the body");
-                assert!(e <= 0.65, "{name}: the root is off-centre (eccentricity {e:.3})");
+                assert!(
+                    quadruped || e <= 0.65,
+                    "{name}: the root is off-centre (eccentricity {e:.3})"
+                );
                 assert!(t >= 0.5, "{name}: the root is in a thin part (thickness {t:.3})");
             }
         }
@@ -169,6 +183,11 @@ fn symmetric_bodies_get_mirrored_skeletons() {
         assert_eq!(left, right, "{name}");
         for &[a, b] in &s.report.mirror_pairs {
             let (x, y) = (&s.joints[a as usize].name, &s.joints[b as usize].name);
+            // Generic `joint_N_L` / `joint_N_R`, or named `LeftArm` / `RightArm`.
+            if let (Some(l), Some(r)) = (x.strip_prefix("Left"), y.strip_prefix("Right")) {
+                assert_eq!(l, r, "{name}: {x} / {y}");
+                continue;
+            }
             let stem = |n: &str| n.trim_end_matches("_L").trim_end_matches("_R").to_string();
             assert_eq!(stem(x), stem(y), "{name}");
             let mut ends = [&x[x.len() - 2..], &y[y.len() - 2..]];

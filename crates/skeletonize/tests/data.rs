@@ -93,7 +93,9 @@ fn every_dev_mesh_gives_a_valid_tree() {
 /// positions or at one of them. The root is placed by its own rule (the middle of the
 /// junction, see `anatomy.rs`), symmetry moves joints onto the mirror plane or to the
 /// mirror image of their pair, and a limb's socket joint sits at the centre of the limb's
-/// cross-section where it leaves the body: both are off here.
+/// cross-section where it leaves the body: both are off here, and so is naming (which
+/// merges joints along a named chain into the chain's nearest joint, leaving the knee at
+/// the knee).
 #[test]
 fn joints_sit_at_the_centre_of_their_regions() {
     let mut paths =
@@ -103,7 +105,12 @@ fn joints_sit_at_the_centre_of_their_regions() {
         let source = mesh_io::load_path(&path, None).unwrap();
         let graph = mesh_graph::run(source, &Default::default()).unwrap();
         let contracted = contract::run(graph, &Default::default()).unwrap();
-        let options = skeletonize::Options { symmetry: 0.0, sockets: false, ..Default::default() };
+        let options = skeletonize::Options {
+            symmetry: 0.0,
+            sockets: false,
+            kind: skeletonize::KindChoice::None,
+            ..Default::default()
+        };
         let s = skeletonize::run(contracted, &options).unwrap();
         let g = &s.contracted.graph;
         let (orig, cpos) = (&g.welded.positions, &s.contracted.positions);

@@ -331,16 +331,19 @@ fn a_leaf_region_with_two_separate_tips_is_split() {
 /// smpl_man stands in a T-pose: each arm is straight from the shoulder to the wrist, so
 /// merging nearly collinear chain joints alone would leave one bone from the neck to the
 /// wrist. The bone-length limit keeps a joint in the middle of each arm (30–60 % of the
-/// way out to the fingertips, where the elbow is; the torso is narrower than that).
+/// way out to the fingertips, where the elbow is; the torso is narrower than that), before
+/// naming.
 #[test]
 fn a_straight_arm_keeps_a_joint_near_its_elbow() {
     let Some(path) = test_data::shared_mesh("smpl_man.obj") else { return };
     let source = mesh_io::load_path(&path, None).unwrap();
     let graph = mesh_graph::run(source, &Default::default()).unwrap();
     let contracted = contract::run(graph, &Default::default()).unwrap();
-    let unlimited = skeletonize::Options { max_bone: 0.0, ..Default::default() };
+    // Without naming, which would split an elbow into a straight arm anyway.
+    let named = skeletonize::Options { kind: skeletonize::KindChoice::None, ..Default::default() };
+    let unlimited = skeletonize::Options { max_bone: 0.0, ..named.clone() };
     let plain = skeletonize::run(contracted.clone(), &unlimited).unwrap();
-    let s = skeletonize::run(contracted, &Default::default()).unwrap();
+    let s = skeletonize::run(contracted, &named).unwrap();
     let g = &s.contracted.graph;
     let reach = g.welded.positions.iter().map(|p| p[0].abs()).fold(0.0, Real::max);
     let mid_arm = |s: &Skeleton, side: Real| {

@@ -15,10 +15,36 @@ enum Root {
     Volume,
 }
 
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Kind {
+    /// Classify from the skeleton and the mesh (biped, quadruped, hand, other).
+    Auto,
+    /// Two legs, two arms, a head.
+    Biped,
+    /// Four legs, a head, a tail when present.
+    Quadruped,
+    /// Keep generic names (`root`, `joint_N`, `_L`/`_R` for mirrored pairs).
+    None,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Names {
+    /// Mixamo's humanoid names: Hips, Spine, Spine1, Spine2, Neck, Head, LeftArm,
+    /// LeftForeArm, LeftHand, LeftHandIndex1, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase.
+    Mixamo,
+    /// Unity's HumanBodyBones: Hips, Spine, Chest, UpperChest, LeftUpperArm,
+    /// LeftLowerArm, LeftIndexProximal, LeftUpperLeg, LeftLowerLeg, LeftToes.
+    Unity,
+    /// Blender/Rigify style: hips, spine, chest, neck, head, upper_arm.L, forearm.L,
+    /// hand.L, f_index.01.L, thigh.L, shin.L, foot.L, toe.L.
+    Blender,
+}
+
 /// Stage 3 of meshrig: collapse the contracted mesh to a curve skeleton (Au et al. 2008),
 /// place each joint at the centre of the surface region it represents, build the joint
 /// tree (loops are cut) and root it at the body's centre. Small separate pieces (eyes,
-/// teeth, buckles) get no joints. Reads a contracted frame (from `contract`), writes a
+/// teeth, buckles) get no joints. Bipeds and quadrupeds are recognised and get names
+/// that retargeting tools know (Mixamo by default), rooted at the hips. Reads a contracted frame (from `contract`), writes a
 /// skeleton frame.
 ///
 /// Example: mesh-graph cat.obj | contract | skeletonize | rig-inspect
@@ -89,6 +115,15 @@ struct Cli {
     /// geodesic distance from the root, over at least a hemisphere's area. 0: never.
     #[arg(long, value_name = "RATIO", default_value_t = skeletonize::Options::default().tip_persistence)]
     tip_persistence: f64,
+    /// What kind of body to name the skeleton as. Bipeds and quadrupeds are re-rooted at
+    /// the hips and named (see --names); each named chain gets the joints its names need
+    /// (joints merged along the chain or split off it).
+    #[arg(long, value_enum, default_value_t = Kind::Auto)]
+    skeleton_kind: Kind,
+    /// How a biped's or quadruped's joints are named (sides by the body's own left:
+    /// up × the way its toes point).
+    #[arg(long, value_enum, default_value_t = Names::Mixamo)]
+    names: Names,
 }
 
 fn main() -> ExitCode {
@@ -120,6 +155,17 @@ fn run(cli: Cli) -> Result<(), CliError> {
         ring_embedding: cli.ring_embedding,
         full_collapse: cli.full_collapse,
         tip_persistence: cli.tip_persistence,
+        kind: match cli.skeleton_kind {
+            Kind::Auto => skeletonize::KindChoice::Auto,
+            Kind::Biped => skeletonize::KindChoice::Biped,
+            Kind::Quadruped => skeletonize::KindChoice::Quadruped,
+            Kind::None => skeletonize::KindChoice::None,
+        },
+        scheme: match cli.names {
+            Names::Mixamo => skeletonize::Scheme::Mixamo,
+            Names::Unity => skeletonize::Scheme::Unity,
+            Names::Blender => skeletonize::Scheme::Blender,
+        },
     };
     skeletonize::check_options(&options).map_err(|e| CliError::usage(&e))?;
     let contracted: Contracted = stage_cli::read_frame(path)?;
@@ -160,6 +206,26 @@ fn run(cli: Cli) -> Result<(), CliError> {
             r.small_pieces.len(),
             r.small_pieces.iter().map(|p| p.vertices).sum::<u64>(),
             r.pieces_absorbed
+        ));
+    }
+    if let Some(b) = &r.body {
+        let axis = |v: [f64; 3]| format!("({:.2}, {:.2}, {:.2})", v[0], v[1], v[2]);
+        log.info(format_args!(
+            "body: {} (fit {:.2}){}",
+            b.kind.name(),
+            b.confidence,
+            if b.scheme.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    ", up {}, facing {}, {} names, {} joints merged and {} added along named chains",
+                    axis(b.up),
+                    axis(b.forward),
+                    b.scheme,
+                    b.merged,
+                    b.added
+                )
+            }
         ));
     }
     let size = stage_cli::write_frame(cli.io.output.as_deref(), &s)?;

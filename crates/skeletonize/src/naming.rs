@@ -1,0 +1,1489 @@
+//! Retarget-ready skeletons: what kind of body the tree is, and names for its joints.
+//!
+//! The tree is classified from its own structure and the mesh, without a template:
+//! - **biped**: two leaves near the ground (the feet) whose chains meet at the hips, a
+//!   head (the highest other leaf) above them, and two arms — the two longest branches off
+//!   the spine between hips and head, of similar reach, on opposite sides;
+//! - **quadruped**: four ground leaves in two pairs, one pair hanging from a rear junction
+//!   (the hips) and one from a front junction (the chest) along a level back; the heavier
+//!   end beyond the junctions is the head, the other the tail;
+//! - **hand**: four or more leaves whose directions from one joint (the palm) lie within
+//!   a cone, of comparable lengths;
+//! - **other**: none of these.
+//!
+//! The up direction is the one the file or `--up-axis` gives; when that does not make a
+//! biped or a quadruped, the other five axis directions are tried and the best fit wins
+//! (a z-up OBJ is still a horse). The body faces the way its toes point (a biped), or
+//! from the hips to the chest (a quadruped); its left is up × forward.
+//!
+//! Bipeds and quadrupeds are re-rooted at the hips and named by a scheme ([`Scheme`]).
+//! Each named chain (spine, neck, arm, leg, finger) gets exactly the joints its names
+//! need: the chain's joints are aligned to the names' usual places along it (fractions of
+//! its length, [`align`]) — a joint that matches no name is merged into its neighbour up
+//! the chain, a name that matches no joint gets a joint split off the chain's polyline
+//! (so never off the limb); sharp bends (an elbow, an ankle) are expensive to merge.
+//! Joints off the named chains (ears, a jaw, a trunk, spurs) keep their generic names.
+
+use std::collections::{BTreeSet, VecDeque};
+
+use rig_geom::{add, cross, dist, dot, norm, scale, sub, MirrorPlane, Real, Vec3};
+use rig_ir::{BodyKind, BodyReport, Joint, Normalization};
+
+/// Which kind of body to name the skeleton as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KindChoice {
+    /// Classify from the skeleton and the mesh.
+    Auto,
+    Biped,
+    Quadruped,
+    /// Keep generic names (`root`, `joint_N`).
+    None,
+}
+
+/// How named joints are spelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// Mixamo's humanoid names: `Hips`, `Spine`, `LeftArm`, `LeftHandIndex1`, `LeftUpLeg`.
+    Mixamo,
+    /// Unity's `HumanBodyBones`: `Hips`, `Chest`, `LeftUpperArm`, `LeftIndexProximal`.
+    Unity,
+    /// Blender/Rigify style with `.L`/`.R`: `hips`, `upper_arm.L`, `f_index.01.L`, `thigh.L`.
+    Blender,
+}
+
+impl Scheme {
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Mixamo => "mixamo",
+            Scheme::Unity => "unity",
+            Scheme::Blender => "blender",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Side {
+    Left,
+    Right,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Digit {
+    Thumb,
+    Index,
+    Middle,
+    Ring,
+    Pinky,
+}
+
+const DIGITS: [Digit; 5] = [Digit::Thumb, Digit::Index, Digit::Middle, Digit::Ring, Digit::Pinky];
+
+/// A named joint's place in the body.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    Hips,
+    /// From the hips up (a biped's `Spine2` is the chest, where the arms hang).
+    Spine(u8),
+    Neck(u8),
+    Head,
+    HeadEnd,
+    Tail(u8),
+    Shoulder(Side),
+    Arm(Side),
+    ForeArm(Side),
+    Hand(Side),
+    /// Finger joints 1 (the knuckle) to 4 (the tip's end).
+    Finger(Side, Digit, u8),
+    UpLeg(Side),
+    Leg(Side),
+    Foot(Side),
+    Toe(Side),
+    /// A quadruped's front and hind legs' last joints (the hoof or paw's end).
+    HandEnd(Side),
+    ToeEnd(Side),
+}
+
+fn name_of(role: Role, scheme: Scheme, kind: BodyKind) -> String {
+    let side = |s: Side| match (scheme, s) {
+        (Scheme::Blender, Side::Left) => ".L",
+        (Scheme::Blender, Side::Right) => ".R",
+        (_, Side::Left) => "Left",
+        (_, Side::Right) => "Right",
+    };
+    let numbered = |base: &str, k: u8, blender: &str| match scheme {
+        Scheme::Blender if k == 0 => blender.to_string(),
+        Scheme::Blender => format!("{blender}.{k:03}"),
+        _ if k == 0 => base.to_string(),
+        _ => format!("{base}{k}"),
+    };
+    // Mixamo, Unity and Blender spellings of each role.
+    let limb = |s: Side, mixamo: &str, unity: &str, blender: &str| match scheme {
+        Scheme::Mixamo => format!("{}{mixamo}", side(s)),
+        Scheme::Unity => format!("{}{unity}", side(s)),
+        Scheme::Blender => format!("{blender}{}", side(s)),
+    };
+    match role {
+        Role::Hips => if scheme == Scheme::Blender { "hips" } else { "Hips" }.to_string(),
+        Role::Spine(k) => match (scheme, kind) {
+            (Scheme::Unity, BodyKind::Biped) => {
+                ["Spine", "Chest", "UpperChest"][k.min(2) as usize].to_string()
+            }
+            (Scheme::Blender, BodyKind::Biped) if k == 2 => "chest".to_string(),
+            _ => numbered("Spine", k, "spine"),
+        },
+        Role::Neck(k) => numbered("Neck", k, "neck"),
+        Role::Head => if scheme == Scheme::Blender { "head" } else { "Head" }.to_string(),
+        Role::HeadEnd => {
+            if scheme == Scheme::Blender { "head_end" } else { "HeadTop_End" }.to_string()
+        }
+        Role::Tail(k) => numbered("Tail", k, "tail"),
+        Role::Shoulder(s) => limb(s, "Shoulder", "Shoulder", "shoulder"),
+        Role::Arm(s) => limb(s, "Arm", "UpperArm", "upper_arm"),
+        Role::ForeArm(s) => limb(s, "ForeArm", "LowerArm", "forearm"),
+        Role::Hand(s) => limb(s, "Hand", "Hand", "hand"),
+        Role::Finger(s, d, k) => {
+            let (mixamo, unity, blender) = match d {
+                Digit::Thumb => ("Thumb", "Thumb", "thumb"),
+                Digit::Index => ("Index", "Index", "f_index"),
+                Digit::Middle => ("Middle", "Middle", "f_middle"),
+                Digit::Ring => ("Ring", "Ring", "f_ring"),
+                Digit::Pinky => ("Pinky", "Little", "f_pinky"),
+            };
+            let unity_k =
+                ["Proximal", "Intermediate", "Distal", "Distal_End"][(k.clamp(1, 4) - 1) as usize];
+            match scheme {
+                Scheme::Mixamo => format!("{}Hand{mixamo}{k}", side(s)),
+                Scheme::Unity => format!("{}{unity}{unity_k}", side(s)),
+                Scheme::Blender => format!("{blender}.{k:02}{}", side(s)),
+            }
+        }
+        Role::UpLeg(s) => limb(s, "UpLeg", "UpperLeg", "thigh"),
+        Role::Leg(s) => limb(s, "Leg", "LowerLeg", "shin"),
+        Role::Foot(s) => limb(s, "Foot", "Foot", "foot"),
+        Role::Toe(s) => limb(s, "ToeBase", "Toes", "toe"),
+        Role::HandEnd(s) => limb(s, "Hand_End", "Hand_End", "hand_end"),
+        Role::ToeEnd(s) => limb(s, "Toe_End", "Toes_End", "toe_end"),
+    }
+}
+
+/// The joint tree as an undirected graph the naming can edit (merge, split, re-root),
+/// positions normalised.
+struct Tree<'a> {
+    /// The welded vertices (normalised).
+    orig: &'a [Vec3],
+    pos: Vec<Vec3>,
+    adj: Vec<BTreeSet<usize>>,
+    vertices: Vec<Vec<u32>>,
+    names: Vec<String>,
+    volume: Vec<Real>,
+    removed: Vec<bool>,
+    /// The name each joint was given.
+    role: Vec<Option<Role>>,
+}
+
+impl<'a> Tree<'a> {
+    fn new(joints: &[Joint], orig: &'a [Vec3], norm: Normalization) -> Tree<'a> {
+        let n = joints.len();
+        let mut adj = vec![BTreeSet::new(); n];
+        for (k, j) in joints.iter().enumerate() {
+            if let Some(p) = j.parent {
+                adj[k].insert(p as usize);
+                adj[p as usize].insert(k);
+            }
+        }
+        Tree {
+            orig,
+            pos: joints.iter().map(|j| norm.to_normalized(j.position)).collect(),
+            adj,
+            vertices: joints.iter().map(|j| j.vertices.clone()).collect(),
+            names: joints.iter().map(|j| j.name.clone()).collect(),
+            volume: joints.iter().map(|j| j.volume).collect(),
+            removed: vec![false; n],
+            role: vec![None; n],
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    fn leaves(&self) -> Vec<usize> {
+        (0..self.len()).filter(|&k| !self.removed[k] && self.adj[k].len() <= 1).collect()
+    }
+
+    /// Breadth-first parents from `from` (`usize::MAX` for `from` and unreachable joints).
+    fn parents_from(&self, from: usize) -> Vec<usize> {
+        let mut parent = vec![usize::MAX; self.len()];
+        let mut seen = vec![false; self.len()];
+        seen[from] = true;
+        let mut queue = VecDeque::from([from]);
+        while let Some(a) = queue.pop_front() {
+            for &b in &self.adj[a] {
+                if !seen[b] {
+                    seen[b] = true;
+                    parent[b] = a;
+                    queue.push_back(b);
+                }
+            }
+        }
+        parent
+    }
+
+    /// The joints from `a` to `b`, both included.
+    fn path(&self, a: usize, b: usize) -> Vec<usize> {
+        let parent = self.parents_from(a);
+        let mut path = vec![b];
+        let mut x = b;
+        while x != a {
+            x = parent[x];
+            if x == usize::MAX {
+                return Vec::new();
+            }
+            path.push(x);
+        }
+        path.reverse();
+        path
+    }
+
+    /// The joint on all three paths between `a`, `b` and `c`.
+    fn median(&self, a: usize, b: usize, c: usize) -> usize {
+        let ab = self.path(a, b);
+        let on: BTreeSet<usize> = ab.iter().copied().collect();
+        // Walking from c towards a, the first joint on the path a–b.
+        let parent = self.parents_from(a);
+        let mut x = c;
+        while !on.contains(&x) {
+            x = parent[x];
+        }
+        x
+    }
+
+    fn arc(&self, path: &[usize]) -> Real {
+        path.windows(2).map(|w| dist(self.pos[w[0]], self.pos[w[1]])).sum()
+    }
+
+    /// Merges `j` into `into` (a neighbour): its vertices and other neighbours go there.
+    fn merge(&mut self, j: usize, into: usize) {
+        let vs = std::mem::take(&mut self.vertices[j]);
+        self.vertices[into].extend(vs);
+        self.volume[into] += self.volume[j];
+        let nbrs: Vec<usize> = self.adj[j].iter().copied().collect();
+        for x in nbrs {
+            self.adj[x].remove(&j);
+            if x != into {
+                self.adj[x].insert(into);
+                self.adj[into].insert(x);
+            }
+        }
+        self.adj[j].clear();
+        self.removed[j] = true;
+    }
+
+    /// A new joint at `p` on the edge `a`–`b`.
+    fn split(&mut self, a: usize, b: usize, p: Vec3) -> usize {
+        let k = self.len();
+        self.pos.push(p);
+        self.adj.push(BTreeSet::from([a, b]));
+        self.adj[a].remove(&b);
+        self.adj[b].remove(&a);
+        self.adj[a].insert(k);
+        self.adj[b].insert(k);
+        self.vertices.push(Vec::new());
+        self.names.push(String::new());
+        self.volume.push(0.0);
+        self.removed.push(false);
+        self.role.push(None);
+        k
+    }
+
+    /// Hangs `child` (now a neighbour of `from`) from `to` instead.
+    fn rehang(&mut self, child: usize, from: usize, to: usize) {
+        self.adj[child].remove(&from);
+        self.adj[from].remove(&child);
+        self.adj[child].insert(to);
+        self.adj[to].insert(child);
+    }
+}
+
+/// The angle between a chain's bones into and out of `path[i]` (radians; 0 at the ends).
+fn bend(tree: &Tree, path: &[usize], i: usize) -> Real {
+    if i == 0 || i + 1 >= path.len() {
+        return 0.0;
+    }
+    let a = sub(tree.pos[path[i]], tree.pos[path[i - 1]]);
+    let b = sub(tree.pos[path[i + 1]], tree.pos[path[i]]);
+    let (la, lb) = (norm(a), norm(b));
+    if !(la > 0.0 && lb > 0.0) {
+        return 0.0;
+    }
+    (dot(a, b) / (la * lb)).clamp(-1.0, 1.0).acos()
+}
+
+/// Where each name of a chain goes: one of the chain's joints, or a new joint at a
+/// fraction of the chain's length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Slot {
+    Joint(usize),
+    Split(Real),
+}
+
+/// Cost of a name without a joint of its own (a joint split off the chain).
+const INSERT: Real = 0.3;
+/// Cost of merging a joint away: this plus [`BEND_COST`] × its bend (radians), the bend
+/// weighted down where its two bones together are under a quarter of the chain.
+const MERGE: Real = 0.04;
+const BEND_COST: Real = 0.5;
+
+/// Aligns the chain `path` (joints after `base`; the last is the chain's end and takes the
+/// last name) to names usually at `targets` (fractions of the chain's length from `base`,
+/// increasing, the last 1): a monotone alignment minimising Σ |fraction − target| over
+/// matched joints, [`INSERT`] per name split in, [`MERGE`] + [`BEND_COST`] × bend per
+/// joint merged away.
+fn align(tree: &Tree, base: usize, path: &[usize], targets: &[Real]) -> Vec<Slot> {
+    let m = path.len();
+    let r = targets.len();
+    let mut full = vec![base];
+    full.extend_from_slice(path);
+    let total = tree.arc(&full).max(1e-300);
+    let mut t = Vec::with_capacity(m);
+    let mut acc = 0.0;
+    for w in full.windows(2) {
+        acc += dist(tree.pos[w[0]], tree.pos[w[1]]);
+        t.push(acc / total);
+    }
+    // A bend between short bones (the small joints of a hoof) counts for less.
+    let merge_cost: Vec<Real> = (0..m)
+        .map(|i| {
+            let span = dist(tree.pos[full[i]], tree.pos[full[i + 1]])
+                + full.get(i + 2).map_or(0.0, |&n| dist(tree.pos[full[i + 1]], tree.pos[n]));
+            let weight = (span / (0.25 * total)).min(1.0);
+            MERGE + BEND_COST * weight * bend(tree, &full, i + 1)
+        })
+        .collect();
+    // dp[i][q]: the first i joints and the first q names placed. 0 merge, 1 match, 2 insert.
+    let inf = Real::INFINITY;
+    let mut dp = vec![vec![inf; r + 1]; m + 1];
+    let mut how = vec![vec![0u8; r + 1]; m + 1];
+    dp[0][0] = 0.0;
+    for i in 0..=m {
+        for q in 0..=r {
+            let here = dp[i][q];
+            if !here.is_finite() {
+                continue;
+            }
+            // Merge joint i (never the chain's end).
+            if i + 1 < m && here + merge_cost[i] < dp[i + 1][q] {
+                dp[i + 1][q] = here + merge_cost[i];
+                how[i + 1][q] = 0;
+            }
+            // Joint i takes name q (the end joint the last name, and only it).
+            if i < m && q < r && (i + 1 == m) == (q + 1 == r) {
+                let c = here + (t[i] - targets[q]).abs();
+                if c < dp[i + 1][q + 1] {
+                    dp[i + 1][q + 1] = c;
+                    how[i + 1][q + 1] = 1;
+                }
+            }
+            // Name q gets a joint split in (never the last name).
+            if q + 1 < r && here + INSERT < dp[i][q + 1] {
+                dp[i][q + 1] = here + INSERT;
+                how[i][q + 1] = 2;
+            }
+        }
+    }
+    // Walk back.
+    let mut slots = vec![Slot::Split(0.0); r];
+    let (mut i, mut q) = (m, r);
+    while i > 0 || q > 0 {
+        match how[i][q] {
+            0 => i -= 1,
+            1 => {
+                slots[q - 1] = Slot::Joint(i - 1);
+                i -= 1;
+                q -= 1;
+            }
+            _ => q -= 1,
+        }
+    }
+    // A split name goes evenly between its matched neighbours' fractions.
+    let frac = |s: &Slot| match *s {
+        Slot::Joint(i) => t[i],
+        Slot::Split(f) => f,
+    };
+    let mut q = 0;
+    while q < r {
+        if let Slot::Split(_) = slots[q] {
+            let start = q;
+            while q < r && matches!(slots[q], Slot::Split(_)) {
+                q += 1;
+            }
+            let lo = if start == 0 { 0.0 } else { frac(&slots[start - 1]) };
+            let hi = frac(&slots[q.min(r - 1)]);
+            let count = (q - start + 1) as Real;
+            for (k, s) in slots[start..q].iter_mut().enumerate() {
+                *s = Slot::Split(lo + (hi - lo) * (k as Real + 1.0) / count);
+            }
+        } else {
+            q += 1;
+        }
+    }
+    slots.iter_mut().for_each(|s| {
+        if let Slot::Joint(i) = *s {
+            *s = Slot::Joint(path[i]);
+        }
+    });
+    slots
+}
+
+/// Gives the chain `base` → `path` the names `roles` (placed at `targets`, see [`align`]):
+/// merges the joints that match no name into the joint before them, splits joints in for
+/// names without one, and hands the chain's vertices to the nearest of its new joints.
+/// Returns the named joints (in chain order) and (merged, added) counts.
+fn apply_chain(
+    tree: &mut Tree,
+    base: usize,
+    path: &[usize],
+    roles: &[Role],
+    targets: &[Real],
+) -> (Vec<usize>, u64, u64) {
+    if path.is_empty() {
+        return (Vec::new(), 0, 0);
+    }
+    let slots = align(tree, base, path, targets);
+    let mut full = vec![base];
+    full.extend_from_slice(path);
+    let total = tree.arc(&full).max(1e-300);
+    // Points of the chain's polyline at a fraction of its length (computed before editing).
+    let cum: Vec<Real> = std::iter::once(0.0)
+        .chain(full.windows(2).scan(0.0, |acc, w| {
+            *acc += dist(tree.pos[w[0]], tree.pos[w[1]]) / total;
+            Some(*acc)
+        }))
+        .collect();
+    let at = |f: Real, tree: &Tree| -> Vec3 {
+        let i = cum.partition_point(|&c| c < f).clamp(1, full.len() - 1);
+        let (a, b) = (tree.pos[full[i - 1]], tree.pos[full[i]]);
+        let span = (cum[i] - cum[i - 1]).max(1e-300);
+        let s = ((f - cum[i - 1]) / span).clamp(0.0, 1.0);
+        add(a, scale(sub(b, a), s))
+    };
+    let kept: BTreeSet<usize> =
+        slots.iter().filter_map(|s| if let Slot::Joint(j) = s { Some(*j) } else { None }).collect();
+    // Merge every unmatched joint into the joint before it (walking down the chain, so
+    // the one before is kept or already carries the merged ones).
+    let mut merged = 0;
+    let mut loose: BTreeSet<u32> = BTreeSet::new();
+    let mut prev = base;
+    for &j in path {
+        if kept.contains(&j) {
+            prev = j;
+        } else {
+            loose.extend(tree.vertices[j].iter().copied());
+            tree.merge(j, prev);
+            merged += 1;
+        }
+    }
+    // Split in the missing names, in order along the (now shorter) chain.
+    let mut named = Vec::with_capacity(roles.len());
+    let mut added = 0;
+    let mut last = base;
+    let mut split = Vec::new();
+    for (q, slot) in slots.iter().enumerate() {
+        let j = match *slot {
+            Slot::Joint(j) => j,
+            Slot::Split(f) => {
+                let p = at(f, tree);
+                // The next matched joint down the chain is a neighbour of `last`.
+                let next = slots[q + 1..]
+                    .iter()
+                    .find_map(|s| if let Slot::Joint(j) = s { Some(*j) } else { None })
+                    .expect("the chain's end is always matched");
+                added += 1;
+                let k = tree.split(last, next, p);
+                split.push(k);
+                k
+            }
+        };
+        tree.role[j] = Some(roles[q]);
+        named.push(j);
+        last = j;
+    }
+    // Vertices of merged joints go to the nearest joint of the chain (or its base), and a
+    // split-in joint takes its neighbours' vertices that are nearer to it: regions stay
+    // around their joints.
+    let mut owners = vec![base];
+    owners.extend_from_slice(&named);
+    if !loose.is_empty() {
+        for &o in &owners {
+            tree.vertices[o].retain(|v| !loose.contains(v));
+        }
+        for &v in &loose {
+            let p = orig_point(tree, v);
+            let o = nearest(tree, &owners, p);
+            tree.vertices[o].push(v);
+        }
+    }
+    for &k in &split {
+        let q = owners.iter().position(|&o| o == k).expect("a split joint is named");
+        let mut taken = Vec::new();
+        for &o in [owners[q - 1], owners[(q + 1).min(owners.len() - 1)]].iter() {
+            let (pk, po) = (tree.pos[k], tree.pos[o]);
+            let mut keep = Vec::new();
+            for &v in &tree.vertices[o] {
+                let p = orig_point(tree, v);
+                if dist(p, pk) < dist(p, po) {
+                    taken.push(v)
+                } else {
+                    keep.push(v)
+                }
+            }
+            tree.vertices[o] = keep;
+        }
+        tree.vertices[k] = taken;
+    }
+    (named, merged, added)
+}
+
+fn orig_point(tree: &Tree, v: u32) -> Vec3 {
+    tree.orig[v as usize]
+}
+
+fn nearest(tree: &Tree, among: &[usize], p: Vec3) -> usize {
+    *among
+        .iter()
+        .min_by(|&&a, &&b| dist(tree.pos[a], p).total_cmp(&dist(tree.pos[b], p)))
+        .expect("a chain has joints")
+}
+
+/// The facts a classification rests on.
+struct Frame {
+    up: Vec3,
+    forward: Vec3,
+}
+
+impl Frame {
+    fn left(&self) -> Vec3 {
+        cross(self.up, self.forward)
+    }
+}
+
+/// A classified body: its kind, fit, frame, and the chains to name.
+struct Body {
+    kind: BodyKind,
+    confidence: Real,
+    /// Tie-break between equally good fits: the arms' reach.
+    reach: Real,
+    frame: Frame,
+    hips: usize,
+    /// The joints where the arms (front legs) attach; for a biped the chest.
+    chest: Option<usize>,
+    /// (the joint the limb hangs from, its end, side, is it an arm / front leg)
+    limbs: Vec<(usize, usize, Side, bool)>,
+    head: Option<usize>,
+    tail: Option<usize>,
+    /// For each arm (biped), its hand joint and finger leaves.
+    hands: Vec<(Side, usize, Vec<usize>)>,
+}
+
+fn unit(v: Vec3) -> Option<Vec3> {
+    let l = norm(v);
+    (l > 1e-12).then(|| scale(v, 1.0 / l))
+}
+
+/// `v` without its component along `up`.
+fn level(v: Vec3, up: Vec3) -> Vec3 {
+    sub(v, scale(up, dot(v, up)))
+}
+
+fn ratio(a: Real, b: Real) -> Real {
+    if a.max(b) > 0.0 {
+        a.min(b) / a.max(b)
+    } else {
+        0.0
+    }
+}
+
+/// Maps x from [lo, hi] to [0, 1], clamped.
+fn ramp(x: Real, lo: Real, hi: Real) -> Real {
+    ((x - lo) / (hi - lo)).clamp(0.0, 1.0)
+}
+
+/// The mesh's extent along `up`.
+fn extent(orig: &[Vec3], up: Vec3) -> (Real, Real) {
+    orig.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), &p| {
+        let h = dot(p, up);
+        (lo.min(h), hi.max(h))
+    })
+}
+
+/// Leaves in the lowest fifth of the body.
+fn ground_leaves(tree: &Tree, up: Vec3, lo: Real, hi: Real) -> Vec<usize> {
+    tree.leaves().into_iter().filter(|&k| dot(tree.pos[k], up) <= lo + 0.2 * (hi - lo)).collect()
+}
+
+fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -> Option<Body> {
+    let (lo, hi) = extent(orig, up);
+    let height = hi - lo;
+    if !(height > 0.0) {
+        return None;
+    }
+    let h = |k: usize| (dot(tree.pos[k], up) - lo) / height;
+    let ground = ground_leaves(tree, up, lo, hi);
+    if !(2..=4).contains(&ground.len()) {
+        return None;
+    }
+    let leaves = tree.leaves();
+    let weight =
+        |ks: &[usize]| ks.iter().map(|&k| tree.vertices[k].len() as Real + 1.0).sum::<Real>();
+    let mut best: Option<Body> = None;
+    for (i, &a) in ground.iter().enumerate() {
+        for &b in &ground[i + 1..] {
+            // The hips: the joint between the feet from which the most of the body hangs.
+            let legs = tree.path(a, b);
+            let on_legs: BTreeSet<usize> = legs.iter().copied().collect();
+            let mut hips = None;
+            let mut heaviest = 0.0;
+            for &x in &legs[1..legs.len() - 1] {
+                let w: Real = tree.adj[x]
+                    .iter()
+                    .filter(|y| !on_legs.contains(y))
+                    .map(|&y| weight(&beyond(tree, y, x)))
+                    .sum();
+                if w > heaviest {
+                    heaviest = w;
+                    hips = Some(x);
+                }
+            }
+            let Some(hips) = hips else { continue };
+            let (la, lb) = (tree.arc(&tree.path(hips, a)), tree.arc(&tree.path(hips, b)));
+            let upper: BTreeSet<usize> = tree.adj[hips]
+                .iter()
+                .filter(|y| !on_legs.contains(y))
+                .flat_map(|&y| beyond(tree, y, hips))
+                .collect();
+            let top_leaves: Vec<usize> =
+                leaves.iter().copied().filter(|k| upper.contains(k)).collect();
+            // The arms: two branches of one joint (the chest) that reach to opposite sides,
+            // with more of the body (the head) above that joint.
+            let mut seen = BTreeSet::new();
+            for (p, &c1) in top_leaves.iter().enumerate() {
+                for &c2 in &top_leaves[p + 1..] {
+                    let chest = tree.median(c1, c2, hips);
+                    if chest == c1 || chest == c2 || chest == hips {
+                        continue;
+                    }
+                    let (p1, p2) = (tree.path(chest, c1), tree.path(chest, c2));
+                    let (first1, first2) = (p1[1], p2[1]);
+                    if !seen.insert((chest, first1.min(first2), first1.max(first2))) {
+                        continue;
+                    }
+                    let far = |first: usize| {
+                        beyond(tree, first, chest)
+                            .into_iter()
+                            .filter(|&k| tree.adj[k].len() <= 1)
+                            .map(|k| (k, tree.arc(&tree.path(chest, k))))
+                            .max_by(|x, y| x.1.total_cmp(&y.1))
+                    };
+                    let (Some((far1, reach1)), Some((far2, reach2))) = (far(first1), far(first2))
+                    else {
+                        continue;
+                    };
+                    let down = tree.path(chest, hips)[1];
+                    let above: Vec<usize> = tree.adj[chest]
+                        .iter()
+                        .copied()
+                        .filter(|&y| y != first1 && y != first2 && y != down)
+                        .flat_map(|y| beyond(tree, y, chest))
+                        .collect();
+                    let Some(top) = above.iter().copied().max_by(|&x, &y| h(x).total_cmp(&h(y)))
+                    else {
+                        continue;
+                    };
+                    // Left and right: across the mirror plane, else across the arms' ends;
+                    // hands and feet must be clearly apart on it.
+                    let apart = |lat: Vec3| {
+                        let side = |k: usize| dot(sub(tree.pos[k], tree.pos[hips]), lat);
+                        let clear = 0.02 * height;
+                        side(far1) * side(far2) < 0.0
+                            && side(a) * side(b) < 0.0
+                            && [far1, far2, a, b].iter().all(|&k| side(k).abs() >= clear)
+                    };
+                    let own = unit(level(sub(tree.pos[far1], tree.pos[far2]), up));
+                    let Some(lat) = lateral.filter(|&l| apart(l)).or(own.filter(|&l| apart(l)))
+                    else {
+                        continue;
+                    };
+                    let conf = [
+                        ramp(ratio(la, lb), 0.6, 0.9),
+                        ramp(ratio(reach1, reach2), 0.5, 0.8),
+                        ramp(h(hips), 0.15, 0.25) * ramp(0.85 - h(hips), 0.0, 0.1),
+                        ramp(h(top) - h(chest), 0.0, 0.05),
+                        ramp(h(chest) - h(hips), 0.05, 0.15),
+                        if ground.len() == 2 { 1.0 } else { 0.7 },
+                        ramp(reach1.min(reach2) / height, 0.1, 0.2),
+                    ]
+                    .into_iter()
+                    .fold(1.0, Real::min);
+                    let better = best.as_ref().is_none_or(|b| {
+                        conf > b.confidence + 1e-9
+                            || (conf > b.confidence - 1e-9 && reach1 + reach2 > b.reach + 1e-9)
+                    });
+                    if !better {
+                        continue;
+                    }
+                    // Forward: the way the toes point (feet whose last bone is level), else
+                    // the way the head leans over the chest, else the file's usual facing.
+                    let Some(fwd_axis) = unit(cross(lat, up)) else { continue };
+                    let toes: Real = [a, b]
+                        .iter()
+                        .map(|&leaf| {
+                            let p = tree.path(hips, leaf);
+                            let ankle = p[p.len().saturating_sub(2).max(1)];
+                            let d = sub(tree.pos[leaf], tree.pos[ankle]);
+                            match unit(d) {
+                                Some(u) if norm(level(u, up)) >= 0.5 => dot(u, fwd_axis),
+                                _ => 0.0,
+                            }
+                        })
+                        .sum();
+                    let lean = dot(sub(tree.pos[top], tree.pos[chest]), fwd_axis);
+                    let sign = if toes.abs() > 0.3 {
+                        toes.signum()
+                    } else if lean.abs() > 0.02 * height {
+                        lean.signum()
+                    } else if up[2].abs() > 0.5 {
+                        -fwd_axis[1].signum()
+                    } else if fwd_axis[2].abs() > 0.5 {
+                        fwd_axis[2].signum()
+                    } else {
+                        fwd_axis[0].signum()
+                    };
+                    let frame = Frame {
+                        up,
+                        forward: scale(fwd_axis, if sign == 0.0 { 1.0 } else { sign }),
+                    };
+                    let left = frame.left();
+                    let side_of = |k: usize| {
+                        if dot(sub(tree.pos[k], tree.pos[hips]), left) > 0.0 {
+                            Side::Left
+                        } else {
+                            Side::Right
+                        }
+                    };
+                    let mut hands = Vec::new();
+                    let mut limbs =
+                        vec![(hips, a, side_of(a), false), (hips, b, side_of(b), false)];
+                    for (first, far) in [(first1, far1), (first2, far2)] {
+                        let (hand, fingers) = hand_of(tree, chest, first, far);
+                        hands.push((side_of(far), hand, fingers));
+                        limbs.push((chest, hand, side_of(far), true));
+                    }
+                    if limbs[0].2 == limbs[1].2 || limbs[2].2 == limbs[3].2 {
+                        continue;
+                    }
+                    best = Some(Body {
+                        kind: BodyKind::Biped,
+                        confidence: conf,
+                        reach: reach1 + reach2,
+                        frame,
+                        hips,
+                        chest: Some(chest),
+                        limbs,
+                        head: Some(top),
+                        tail: None,
+                        hands,
+                    });
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The hand of the arm that leaves the spine at `attach` through `first` and reaches
+/// farthest at `far`: the first joint along the arm where leaves in its outer part (the
+/// last 40 % of its reach) branch off — the fingers — or the far leaf when none do.
+fn hand_of(tree: &Tree, attach: usize, first: usize, far: usize) -> (usize, Vec<usize>) {
+    let main = tree.path(attach, far);
+    let reach = tree.arc(&main);
+    let along: Vec<Real> = (0..main.len()).map(|i| tree.arc(&main[..=i])).collect();
+    let index = |j: usize| main.iter().position(|&x| x == j);
+    // Leaves of the arm's subtree.
+    let parent = tree.parents_from(attach);
+    let in_arm = |mut k: usize| {
+        while k != attach && k != usize::MAX {
+            if k == first {
+                return true;
+            }
+            k = parent[k];
+        }
+        false
+    };
+    let mut fingers: Vec<(usize, usize)> = Vec::new(); // (leaf, where it leaves the main path)
+    for leaf in tree.leaves() {
+        if leaf == far || !in_arm(leaf) {
+            continue;
+        }
+        let mut x = leaf;
+        while index(x).is_none() {
+            x = parent[x];
+        }
+        let i = index(x).unwrap();
+        if along[i] >= 0.6 * reach {
+            fingers.push((leaf, i));
+        }
+    }
+    if fingers.is_empty() {
+        return (far, Vec::new());
+    }
+    let i = fingers.iter().map(|f| f.1).min().unwrap();
+    let mut leaves: Vec<usize> = fingers.into_iter().map(|f| f.0).collect();
+    leaves.push(far);
+    leaves.sort_unstable();
+    (main[i], leaves)
+}
+
+/// The principal direction of the points across `up` (the body's length).
+fn long_axis(orig: &[Vec3], up: Vec3) -> Option<Vec3> {
+    let a = unit(level(if up[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }, up))?;
+    let b = cross(up, a);
+    let n = orig.len().max(1) as Real;
+    let (ma, mb) =
+        orig.iter().fold((0.0, 0.0), |(x, y), &p| (x + dot(p, a) / n, y + dot(p, b) / n));
+    let (mut caa, mut cab, mut cbb) = (0.0, 0.0, 0.0);
+    for &p in orig {
+        let (x, y) = (dot(p, a) - ma, dot(p, b) - mb);
+        caa += x * x;
+        cab += x * y;
+        cbb += y * y;
+    }
+    // The larger eigenvector of [[caa, cab], [cab, cbb]].
+    let theta = 0.5 * (2.0 * cab).atan2(caa - cbb);
+    unit(add(scale(a, theta.cos()), scale(b, theta.sin())))
+}
+
+/// The joints reached from `from` without passing through `not`.
+fn beyond(tree: &Tree, from: usize, not: usize) -> Vec<usize> {
+    let mut seen = BTreeSet::from([not, from]);
+    let mut out = vec![from];
+    let mut i = 0;
+    while i < out.len() {
+        for &b in &tree.adj[out[i]] {
+            if seen.insert(b) {
+                out.push(b);
+            }
+        }
+        i += 1;
+    }
+    out
+}
+
+fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -> Option<Body> {
+    let (lo, hi) = extent(orig, up);
+    let height = hi - lo;
+    if !(height > 0.0) {
+        return None;
+    }
+    let h = |k: usize| (dot(tree.pos[k], up) - lo) / height;
+    let mut ground = ground_leaves(tree, up, lo, hi);
+    if ground.len() < 4 {
+        return None;
+    }
+    ground.sort_by(|&a, &b| h(a).total_cmp(&h(b)));
+    ground.truncate(8);
+    let axis = match lateral {
+        Some(l) => unit(cross(l, up))?,
+        None => long_axis(orig, up)?,
+    };
+    let across = cross(up, axis);
+    let (alo, ahi) = extent(orig, axis);
+    let length = ahi - alo;
+    let leaves = tree.leaves();
+    let mut best: Option<Body> = None;
+    let g = ground.len();
+    for i in 0..g {
+        for j in i + 1..g {
+            for k in j + 1..g {
+                for l in k + 1..g {
+                    let mut four = [ground[i], ground[j], ground[k], ground[l]];
+                    four.sort_by(|&a, &b| {
+                        dot(tree.pos[a], axis).total_cmp(&dot(tree.pos[b], axis))
+                    });
+                    let (r1, r2, f1, f2) = (four[0], four[1], four[2], four[3]);
+                    let side = |k: usize| dot(tree.pos[k], across);
+                    let mid = dot(tree.pos[r1], across) * 0.0
+                        + 0.25 * four.iter().map(|&k| side(k)).sum::<Real>();
+                    if (side(r1) - mid) * (side(r2) - mid) >= 0.0
+                        || (side(f1) - mid) * (side(f2) - mid) >= 0.0
+                    {
+                        continue;
+                    }
+                    let rear = tree.median(r1, r2, f1);
+                    let front = tree.median(f1, f2, r1);
+                    if rear == front
+                        || [r1, r2, f1, f2].contains(&rear)
+                        || [r1, r2, f1, f2].contains(&front)
+                    {
+                        continue;
+                    }
+                    let spine = tree.path(rear, front);
+                    if tree.path(rear, r1).contains(&front) || tree.path(front, f1).contains(&rear)
+                    {
+                        continue;
+                    }
+                    let on_spine: BTreeSet<usize> = spine.iter().copied().collect();
+                    let legs = [(rear, r1), (rear, r2), (front, f1), (front, f2)];
+                    let len: Vec<Real> =
+                        legs.iter().map(|&(a, b)| tree.arc(&tree.path(a, b))).collect();
+                    // The ends beyond the junctions: the farthest other leaf attached there.
+                    let mut ends: [Option<(usize, Real)>; 2] = [None, None];
+                    for &c in &leaves {
+                        if four.contains(&c) || on_spine.contains(&c) {
+                            continue;
+                        }
+                        let at = tree.median(c, rear, front);
+                        let e = if at == front {
+                            1
+                        } else if at == rear {
+                            0
+                        } else {
+                            continue;
+                        };
+                        let junction = [rear, front][e];
+                        let p = tree.path(junction, c);
+                        if legs
+                            .iter()
+                            .any(|&(_, leaf)| tree.path(junction, leaf).get(1) == p.get(1))
+                        {
+                            continue;
+                        }
+                        let reach = tree.arc(&p);
+                        if ends[e].is_none_or(|(_, r)| r < reach) {
+                            ends[e] = Some((c, reach));
+                        }
+                    }
+                    // The head is the heavier end.
+                    let mass = |e: usize| {
+                        ends[e].map_or(0.0, |(c, _)| {
+                            let junction = [rear, front][e];
+                            let first = tree.path(junction, c)[1];
+                            beyond(tree, first, junction).iter().map(|&k| tree.volume[k]).sum()
+                        })
+                    };
+                    let head_at_front = mass(1) >= mass(0);
+                    let (hips, chest, hind, fore, head, tail) = if head_at_front {
+                        (
+                            rear,
+                            front,
+                            [r1, r2],
+                            [f1, f2],
+                            ends[1].map(|e| e.0),
+                            ends[0].map(|e| e.0),
+                        )
+                    } else {
+                        (
+                            front,
+                            rear,
+                            [f1, f2],
+                            [r1, r2],
+                            ends[0].map(|e| e.0),
+                            ends[1].map(|e| e.0),
+                        )
+                    };
+                    let forward = unit(level(sub(tree.pos[chest], tree.pos[hips]), up))?;
+                    let frame = Frame { up, forward };
+                    let left = frame.left();
+                    let side_of = |k: usize, base: usize| {
+                        if dot(sub(tree.pos[k], tree.pos[base]), left) > 0.0 {
+                            Side::Left
+                        } else {
+                            Side::Right
+                        }
+                    };
+                    let sep =
+                        dot(sub(tree.pos[front], tree.pos[rear]), axis).abs() / length.max(1e-300);
+                    let drop = |base: usize, leaf: usize| h(base) - h(leaf);
+                    let conf = [
+                        ramp(sep, 0.05, 0.12),
+                        ramp(ratio(len[0], len[1]), 0.6, 0.9),
+                        ramp(ratio(len[2], len[3]), 0.6, 0.9),
+                        ramp(
+                            legs.iter().map(|&(b, l)| drop(b, l)).fold(Real::INFINITY, Real::min),
+                            0.1,
+                            0.25,
+                        ),
+                        if head.is_some() { 1.0 } else { 0.6 },
+                        // The back is level, not upright (that would be a biped's spine).
+                        ramp(
+                            norm(level(unit(sub(tree.pos[chest], tree.pos[hips]))?, up)),
+                            0.5,
+                            0.7,
+                        ),
+                    ]
+                    .into_iter()
+                    .fold(1.0, Real::min);
+                    if best.as_ref().is_some_and(|b| b.confidence >= conf) {
+                        continue;
+                    }
+                    let limbs = vec![
+                        (hips, hind[0], side_of(hind[0], hips), false),
+                        (hips, hind[1], side_of(hind[1], hips), false),
+                        (chest, fore[0], side_of(fore[0], chest), true),
+                        (chest, fore[1], side_of(fore[1], chest), true),
+                    ];
+                    if limbs[0].2 == limbs[1].2 || limbs[2].2 == limbs[3].2 {
+                        continue;
+                    }
+                    best = Some(Body {
+                        kind: BodyKind::Quadruped,
+                        confidence: conf,
+                        reach: 0.0,
+                        frame,
+                        hips,
+                        chest: Some(chest),
+                        limbs,
+                        head,
+                        tail,
+                        hands: Vec::new(),
+                    });
+                }
+            }
+        }
+    }
+    best
+}
+
+/// A hand: a joint (the palm) with four or more branches that are fingers — chains of
+/// two or more joints whose farthest leaves lie within 60° of their mean direction from
+/// the palm, with lengths within a factor 3 of each other. The fit.
+fn classify_hand(tree: &Tree) -> Real {
+    let mut best: Real = 0.0;
+    for q in 0..tree.len() {
+        if tree.removed[q] || tree.adj[q].len() < 4 {
+            continue;
+        }
+        // Each branch's farthest leaf, its direction and length.
+        let dirs: Vec<(Vec3, Real)> = tree.adj[q]
+            .iter()
+            .filter_map(|&first| {
+                let part = beyond(tree, first, q);
+                let (leaf, len) = part
+                    .iter()
+                    .filter(|&&k| tree.adj[k].len() <= 1)
+                    .map(|&k| (k, tree.arc(&tree.path(q, k))))
+                    .max_by(|x, y| x.1.total_cmp(&y.1))?;
+                (tree.path(q, leaf).len() >= 3).then_some(())?;
+                unit(sub(tree.pos[leaf], tree.pos[q])).map(|u| (u, len))
+            })
+            .collect();
+        let mut chosen: Vec<usize> = (0..dirs.len()).collect();
+        for _ in 0..3 {
+            let Some(mean) = unit(chosen.iter().fold([0.0; 3], |m, &i| add(m, dirs[i].0))) else {
+                break;
+            };
+            chosen = (0..dirs.len()).filter(|&i| dot(dirs[i].0, mean) >= 0.5).collect();
+        }
+        if chosen.len() < 4 {
+            continue;
+        }
+        let (mn, mx) = chosen
+            .iter()
+            .fold((Real::INFINITY, 0.0 as Real), |(a, b), &i| (a.min(dirs[i].1), b.max(dirs[i].1)));
+        best = best.max(ramp(mn / mx.max(1e-300), 0.2, 0.35));
+    }
+    best
+}
+
+/// What [`name_skeleton`] made of the joints.
+pub(crate) struct Named {
+    pub joints: Vec<Joint>,
+    /// Each old joint's new index (`u32::MAX` for a joint merged away).
+    pub new_index: Vec<u32>,
+    /// Mirrored pairs among the named joints (left, right), new indices.
+    pub pairs: Vec<[u32; 2]>,
+    pub report: BodyReport,
+}
+
+/// Below this fit the classification is not trusted (the joints keep generic names).
+pub const MIN_CONFIDENCE: Real = 0.5;
+
+/// Classifies `joints` (user units; regions over the welded vertices `orig`, normalised)
+/// and, for a biped or quadruped, names them by `scheme` (see the module docs). `up` is the
+/// up axis (0..3) and whether the file or the user gave it (else every axis direction is
+/// tried); `lateral` the mirror plane's normal when the skeleton was made symmetric.
+/// `None` when `choice` is [`KindChoice::None`].
+pub(crate) fn name_skeleton(
+    joints: Vec<Joint>,
+    orig: &[Vec3],
+    norm: Normalization,
+    up: (usize, bool),
+    plane: Option<&MirrorPlane>,
+    choice: KindChoice,
+    scheme: Scheme,
+) -> Result<Named, Vec<Joint>> {
+    if choice == KindChoice::None || joints.len() < 3 {
+        return Err(joints);
+    }
+    let tree = Tree::new(&joints, orig, norm);
+    let axis = |a: usize, s: Real| {
+        let mut v = [0.0; 3];
+        v[a] = s;
+        v
+    };
+    let mut ups = vec![axis(up.0, 1.0)];
+    if !up.1 {
+        for a in [1, 2, 0] {
+            for s in [1.0, -1.0] {
+                if !(a == up.0 && s == 1.0) {
+                    ups.push(axis(a, s));
+                }
+            }
+        }
+    }
+    let mut best: Option<Body> = None;
+    for (i, &u) in ups.iter().enumerate() {
+        let lateral = plane.map(|p| p.normal).filter(|n| dot(*n, u).abs() < 0.3);
+        for kind in [BodyKind::Biped, BodyKind::Quadruped] {
+            let wanted = match choice {
+                KindChoice::Auto => true,
+                KindChoice::Biped => kind == BodyKind::Biped,
+                KindChoice::Quadruped => kind == BodyKind::Quadruped,
+                KindChoice::None => false,
+            };
+            if !wanted {
+                continue;
+            }
+            let body = match kind {
+                BodyKind::Biped => classify_biped(&tree, orig, u, lateral),
+                _ => classify_quadruped(&tree, orig, u, lateral),
+            };
+            if let Some(b) = body {
+                if best.as_ref().is_none_or(|x| b.confidence > x.confidence) {
+                    best = Some(b);
+                }
+            }
+        }
+        // The given up direction wins when it fits well enough.
+        if i == 0 && best.as_ref().is_some_and(|b| b.confidence >= MIN_CONFIDENCE) {
+            break;
+        }
+    }
+    let forced = choice != KindChoice::Auto;
+    let body = match best.filter(|b| forced || b.confidence >= MIN_CONFIDENCE) {
+        Some(b) => b,
+        None => {
+            let hand = classify_hand(&tree);
+            let kind = if hand >= MIN_CONFIDENCE { BodyKind::Hand } else { BodyKind::Other };
+            drop(tree);
+            let n = joints.len();
+            let report = BodyReport {
+                kind,
+                confidence: if kind == BodyKind::Hand { hand } else { 0.0 },
+                up: axis(up.0, 1.0),
+                forward: [0.0; 3],
+                scheme: String::new(),
+                merged: 0,
+                added: 0,
+            };
+            return Ok(Named {
+                joints,
+                new_index: (0..n as u32).collect(),
+                pairs: Vec::new(),
+                report,
+            });
+        }
+    };
+    Ok(apply(tree, body, norm, scheme, plane))
+}
+
+/// Names the chains of a classified body, re-roots at the hips, numbers breadth first.
+fn apply(
+    mut tree: Tree<'_>,
+    body: Body,
+    norm: Normalization,
+    scheme: Scheme,
+    plane: Option<&MirrorPlane>,
+) -> Named {
+    let old_n = tree.len();
+    let (mut merged, mut added) = (0u64, 0u64);
+    macro_rules! count {
+        ($chain:expr) => {{
+            let (_, m, a) = $chain;
+            merged += m;
+            added += a;
+        }};
+    }
+    let hips = body.hips;
+    let chest = body.chest.unwrap_or(hips);
+    let forward = body.frame.forward;
+    let up = body.frame.up;
+    let biped = body.kind == BodyKind::Biped;
+    // Arms hang from the chest (an arm that forked off lower down is hung there).
+    for &(attach, end, _, arm) in &body.limbs {
+        if arm && attach != chest {
+            let first = tree.path(attach, end)[1];
+            tree.rehang(first, attach, chest);
+        }
+    }
+    // Fingers: joints shared by several fingers' chains are the palm (merged into the
+    // hand); the thumb is the finger reaching farthest forward, then index to pinky.
+    for (side, hand, leaves) in &body.hands {
+        let (side, hand) = (*side, *hand);
+        loop {
+            let paths: Vec<Vec<usize>> = leaves.iter().map(|&l| tree.path(hand, l)).collect();
+            let shared = paths.iter().find_map(|p| {
+                let j = *p.get(1)?;
+                (paths.iter().filter(|q| q.get(1) == Some(&j)).count() > 1 && !leaves.contains(&j))
+                    .then_some(j)
+            });
+            match shared {
+                Some(j) => {
+                    tree.merge(j, hand);
+                    merged += 1;
+                }
+                None => break,
+            }
+        }
+        let mut fingers: Vec<(usize, Real)> =
+            leaves.iter().map(|&l| (l, dot(sub(tree.pos[l], tree.pos[hand]), forward))).collect();
+        fingers.sort_by(|a, b| b.1.total_cmp(&a.1));
+        for (d, &(leaf, _)) in fingers.iter().take(5).enumerate() {
+            let path: Vec<usize> = tree.path(hand, leaf)[1..].to_vec();
+            let digit = DIGITS[d];
+            let (roles, targets): (Vec<Role>, &[Real]) = if path.len() >= 4 {
+                ((1..=4).map(|k| Role::Finger(side, digit, k)).collect(), &[0.5, 0.73, 0.87, 1.0])
+            } else {
+                ((1..=3).map(|k| Role::Finger(side, digit, k)).collect(), &[0.5, 0.75, 1.0])
+            };
+            count!(apply_chain(&mut tree, hand, &path, &roles, targets));
+        }
+    }
+    // Limbs.
+    for &(_, end, side, arm) in &body.limbs {
+        let base = if arm { chest } else { hips };
+        let path: Vec<usize> = tree.path(base, end)[1..].to_vec();
+        let (shoulder, arm_, fore, hand) =
+            (Role::Shoulder(side), Role::Arm(side), Role::ForeArm(side), Role::Hand(side));
+        if arm && biped {
+            let roles = [shoulder, arm_, fore, hand];
+            count!(apply_chain(&mut tree, base, &path, &roles, &[0.08, 0.25, 0.62, 1.0]));
+            continue;
+        }
+        if arm {
+            // Scapula, elbow, knee (carpus), fetlock, the hoof's end.
+            let roles = [shoulder, arm_, fore, hand, Role::HandEnd(side)];
+            count!(apply_chain(&mut tree, base, &path, &roles, &[0.1, 0.3, 0.6, 0.85, 1.0]));
+            continue;
+        }
+        if !biped {
+            // Hip, stifle, hock, fetlock, the hoof's end.
+            let roles = [
+                Role::UpLeg(side),
+                Role::Leg(side),
+                Role::Foot(side),
+                Role::Toe(side),
+                Role::ToeEnd(side),
+            ];
+            count!(apply_chain(&mut tree, base, &path, &roles, &[0.1, 0.4, 0.7, 0.85, 1.0]));
+            continue;
+        }
+        let prev = if path.len() >= 2 { path[path.len() - 2] } else { base };
+        let steep = unit(sub(tree.pos[end], tree.pos[prev])).is_none_or(|d| dot(d, up).abs() > 0.7);
+        if biped && steep {
+            // The chain ends at the ankle: the foot's front part becomes the toe.
+            let roles = [Role::UpLeg(side), Role::Leg(side), Role::Foot(side)];
+            count!(apply_chain(&mut tree, base, &path, &roles, &[0.1, 0.55, 1.0]));
+            let fwd = |v: u32| dot(sub(tree.orig[v as usize], tree.pos[end]), forward);
+            let reach = tree.vertices[end].iter().map(|&v| fwd(v)).fold(0.0, Real::max);
+            let front: Vec<u32> =
+                tree.vertices[end].iter().copied().filter(|&v| fwd(v) > 0.5 * reach).collect();
+            if reach > 0.01 && front.len() >= 3 {
+                let c = front.iter().fold([0.0; 3], |s, &v| add(s, tree.orig[v as usize]));
+                let mut c = scale(c, 1.0 / front.len() as Real);
+                // A foot on the mirror plane (a flat figure, symmetric front to back) keeps
+                // its toe on the plane too.
+                if let Some(p) =
+                    plane.filter(|p| p.side(tree.pos[end]).abs() < crate::symmetry::CENTRAL)
+                {
+                    c = sub(c, scale(p.normal, p.side(c)));
+                }
+                // Level with the ankle's height above the sole, in front of it.
+                let k = tree.len();
+                tree.pos.push(c);
+                tree.adj.push(BTreeSet::from([end]));
+                tree.adj[end].insert(k);
+                tree.vertices[end].retain(|v| !front.contains(v));
+                tree.vertices.push(front);
+                tree.names.push(String::new());
+                tree.volume.push(0.0);
+                tree.removed.push(false);
+                tree.role.push(Some(Role::Toe(side)));
+                added += 1;
+            }
+        } else {
+            let roles = [Role::UpLeg(side), Role::Leg(side), Role::Foot(side), Role::Toe(side)];
+            let targets: &[Real] =
+                if biped { &[0.09, 0.44, 0.86, 1.0] } else { &[0.1, 0.4, 0.75, 1.0] };
+            count!(apply_chain(&mut tree, base, &path, &roles, targets));
+        }
+    }
+    // Spine, neck and head, tail.
+    let spine: Vec<usize> = tree.path(hips, chest)[1..].to_vec();
+    if biped {
+        if !spine.is_empty() {
+            let roles = [Role::Spine(0), Role::Spine(1), Role::Spine(2)];
+            count!(apply_chain(&mut tree, hips, &spine, &roles, &[1.0 / 3.0, 2.0 / 3.0, 1.0]));
+        }
+        if let Some(head) = body.head {
+            let neck: Vec<usize> = tree.path(chest, head)[1..].to_vec();
+            if tree.adj[head].len() <= 1 {
+                let roles = [Role::Neck(0), Role::Head, Role::HeadEnd];
+                count!(apply_chain(&mut tree, chest, &neck, &roles, &[0.3, 0.6, 1.0]));
+            } else {
+                // Ears, a jaw or a trunk branch off the head: it is the chain's end.
+                count!(apply_chain(
+                    &mut tree,
+                    chest,
+                    &neck,
+                    &[Role::Neck(0), Role::Head],
+                    &[0.5, 1.0]
+                ));
+            }
+        }
+    } else {
+        for (k, &j) in spine.iter().enumerate() {
+            tree.role[j] = Some(Role::Spine(k as u8));
+        }
+        if let Some(head) = body.head {
+            let mut neck: Vec<usize> = tree.path(chest, head)[1..].to_vec();
+            // Where the head's end has sibling leaves (ears), the head is their parent.
+            if neck.len() >= 2 {
+                let p = neck[neck.len() - 2];
+                if tree.adj[p].iter().filter(|&&k| k != head && tree.adj[k].len() <= 1).count() > 0
+                {
+                    neck.pop();
+                }
+            }
+            let l = neck.len();
+            let end_is_leaf = tree.adj[neck[l - 1]].len() <= 1;
+            for (k, &j) in neck.iter().enumerate() {
+                // The last joint is the head, or (a leaf) the head's end after it.
+                let ends = if end_is_leaf && l >= 3 { 2 } else { 1 };
+                tree.role[j] = Some(if k + ends < l {
+                    Role::Neck(k as u8)
+                } else if k + ends == l {
+                    Role::Head
+                } else {
+                    Role::HeadEnd
+                });
+            }
+        }
+        if let Some(tail) = body.tail {
+            let path: Vec<usize> = tree.path(hips, tail)[1..].to_vec();
+            for (k, &j) in path.iter().enumerate() {
+                tree.role[j] = Some(Role::Tail(k as u8));
+            }
+        }
+    }
+    tree.role[hips] = Some(Role::Hips);
+
+    // Breadth first from the hips.
+    let parent = tree.parents_from(hips);
+    let mut order = vec![hips];
+    let mut i = 0;
+    while i < order.len() {
+        let a = order[i];
+        order.extend(tree.adj[a].iter().copied().filter(|&b| parent[b] == a));
+        i += 1;
+    }
+    let mut new_index = vec![u32::MAX; tree.len()];
+    for (i, &a) in order.iter().enumerate() {
+        new_index[a] = i as u32;
+    }
+    let mut taken = BTreeSet::new();
+    let mut joints = Vec::with_capacity(order.len());
+    for &a in &order {
+        let mut name = match tree.role[a] {
+            Some(r) => name_of(r, scheme, body.kind),
+            None if tree.names[a] == "root" || tree.names[a].is_empty() => format!("joint_{a}"),
+            None => tree.names[a].clone(),
+        };
+        if taken.contains(&name) {
+            let base = name.clone();
+            let mut k = 2;
+            while taken.contains(&name) {
+                name = format!("{base}_{k}");
+                k += 1;
+            }
+        }
+        taken.insert(name.clone());
+        let mut vertices = std::mem::take(&mut tree.vertices[a]);
+        vertices.sort_unstable();
+        vertices.dedup();
+        joints.push(Joint {
+            name,
+            position: norm.to_user(tree.pos[a]),
+            parent: (a != hips).then(|| new_index[parent[a]]),
+            vertices,
+            volume: tree.volume[a],
+        });
+    }
+    // Left/right pairs among the named joints.
+    let mut pairs = Vec::new();
+    for &a in &order {
+        let Some(r) = tree.role[a] else { continue };
+        let mirrored = mirror_role(r);
+        if mirrored == r || side_of_role(r) != Some(Side::Left) {
+            continue;
+        }
+        if let Some(&b) = order.iter().find(|&&b| tree.role[b] == Some(mirrored)) {
+            pairs.push([new_index[a], new_index[b]]);
+        }
+    }
+    new_index.truncate(old_n);
+    let report = BodyReport {
+        kind: body.kind,
+        confidence: body.confidence,
+        up,
+        forward,
+        scheme: scheme.name().to_string(),
+        merged,
+        added,
+    };
+    Named { joints, new_index, pairs, report }
+}
+
+fn side_of_role(r: Role) -> Option<Side> {
+    match r {
+        Role::Shoulder(s)
+        | Role::Arm(s)
+        | Role::ForeArm(s)
+        | Role::Hand(s)
+        | Role::Finger(s, _, _)
+        | Role::UpLeg(s)
+        | Role::Leg(s)
+        | Role::Foot(s)
+        | Role::Toe(s)
+        | Role::HandEnd(s)
+        | Role::ToeEnd(s) => Some(s),
+        _ => None,
+    }
+}
+
+fn mirror_role(r: Role) -> Role {
+    let o = |s: Side| if s == Side::Left { Side::Right } else { Side::Left };
+    match r {
+        Role::Shoulder(s) => Role::Shoulder(o(s)),
+        Role::Arm(s) => Role::Arm(o(s)),
+        Role::ForeArm(s) => Role::ForeArm(o(s)),
+        Role::Hand(s) => Role::Hand(o(s)),
+        Role::Finger(s, d, k) => Role::Finger(o(s), d, k),
+        Role::UpLeg(s) => Role::UpLeg(o(s)),
+        Role::Leg(s) => Role::Leg(o(s)),
+        Role::Foot(s) => Role::Foot(o(s)),
+        Role::Toe(s) => Role::Toe(o(s)),
+        Role::HandEnd(s) => Role::HandEnd(o(s)),
+        Role::ToeEnd(s) => Role::ToeEnd(o(s)),
+        other => other,
+    }
+}

@@ -1,0 +1,310 @@
+//! Retarget-ready names from the mesh alone: bipeds get every required Mixamo joint with
+//! left and right by the body's own facing, quadrupeds and hands are recognised, and a
+//! mesh turned on its side (no up axis declared) is still a biped.
+
+use rig_geom::{cross, dot, sub, Real, Vec3};
+use rig_ir::{BodyKind, Skeleton};
+use skeletonize::{KindChoice, Options, Scheme};
+
+fn skeleton_of_source(source: rig_ir::SourceMesh, options: &Options) -> Skeleton {
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    skeletonize::run(contracted, options).unwrap()
+}
+
+fn skeleton_of(path: &std::path::Path, options: &Options) -> Skeleton {
+    skeleton_of_source(mesh_io::load_path(path, None).unwrap(), options)
+}
+
+/// A dev mesh or a rigged model's mesh by file name.
+fn data_mesh(name: &str) -> Option<std::path::PathBuf> {
+    let data = test_data::shared_data()?;
+    test_data::dev_meshes().into_iter().find(|p| p.file_name().is_some_and(|f| f == name)).or_else(
+        || {
+            let stem = name.split('.').next().unwrap();
+            Some(data.join("rigged").join(stem).join(name)).filter(|p| p.exists())
+        },
+    )
+}
+
+const REQUIRED: [&str; 6] = ["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head"];
+const PER_SIDE: [&str; 8] =
+    ["Shoulder", "Arm", "ForeArm", "Hand", "UpLeg", "Leg", "Foot", "ToeBase"];
+/// Each named joint's Mixamo parent.
+const PARENT: [(&str, &str); 13] = [
+    ("Spine", "Hips"),
+    ("Spine1", "Spine"),
+    ("Spine2", "Spine1"),
+    ("Neck", "Spine2"),
+    ("Head", "Neck"),
+    ("LeftShoulder", "Spine2"),
+    ("LeftArm", "LeftShoulder"),
+    ("LeftForeArm", "LeftArm"),
+    ("LeftHand", "LeftForeArm"),
+    ("LeftUpLeg", "Hips"),
+    ("LeftLeg", "LeftUpLeg"),
+    ("LeftFoot", "LeftLeg"),
+    ("LeftToeBase", "LeftFoot"),
+];
+
+fn index(s: &Skeleton, name: &str) -> usize {
+    s.joints
+        .iter()
+        .position(|j| j.name == name)
+        .unwrap_or_else(|| panic!("no joint {name} in {:?}", names(s)))
+}
+
+fn names(s: &Skeleton) -> Vec<&str> {
+    s.joints.iter().map(|j| j.name.as_str()).collect()
+}
+
+fn at(s: &Skeleton, name: &str) -> Vec3 {
+    s.joints[index(s, name)].position
+}
+
+/// The mean of the mesh's vertices in the lowest 4 % of its height within `r` of `near`
+/// (horizontally): a foot's sole, in user units.
+fn sole(s: &Skeleton, near: Vec3, up: Vec3, r: Real) -> Option<Vec3> {
+    let g = &s.contracted.graph;
+    let p: Vec<Vec3> = g.welded.positions.iter().map(|&q| g.normalization.to_user(q)).collect();
+    let (lo, hi) = p.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(a, b), q| {
+        (a.min(dot(*q, up)), b.max(dot(*q, up)))
+    });
+    let level = |v: Vec3| sub(v, rig_geom::scale(up, dot(v, up)));
+    let on: Vec<Vec3> = p
+        .iter()
+        .copied()
+        .filter(|&q| dot(q, up) <= lo + 0.04 * (hi - lo))
+        .filter(|&q| rig_geom::norm(level(sub(q, near))) <= r)
+        .collect();
+    (!on.is_empty()).then(|| {
+        let s = on.iter().fold([0.0; 3], |a, &q| rig_geom::add(a, q));
+        rig_geom::scale(s, 1.0 / on.len() as Real)
+    })
+}
+
+/// The mean of the mesh's vertices in the top `f` of its height (user units).
+fn top_centroid(s: &Skeleton, up: Vec3, f: Real) -> Vec3 {
+    let g = &s.contracted.graph;
+    let p: Vec<Vec3> = g.welded.positions.iter().map(|&q| g.normalization.to_user(q)).collect();
+    let hi = p.iter().map(|q| dot(*q, up)).fold(Real::NEG_INFINITY, Real::max);
+    let lo = p.iter().map(|q| dot(*q, up)).fold(Real::INFINITY, Real::min);
+    let top: Vec<Vec3> = p.into_iter().filter(|q| dot(*q, up) >= hi - f * (hi - lo)).collect();
+    let sum = top.iter().fold([0.0; 3], |a, &q| rig_geom::add(a, q));
+    rig_geom::scale(sum, 1.0 / top.len() as Real)
+}
+
+/// smpl_man, smplx, the low-poly knight and test_animation are bipeds with every required
+/// Mixamo joint in Mixamo's hierarchy, rooted at the hips; the left side is the body's own
+/// left (up × forward), and forward is where the soles of the feet extend from the ankles.
+#[test]
+fn bipeds_get_every_required_mixamo_joint() {
+    for name in ["smpl_man.obj", "smplx_neutral.obj", "decimated_knight.off", "test_animation.off"]
+    {
+        let Some(path) = data_mesh(name) else {
+            assert!(std::env::var_os("MESHRIG_REQUIRE_DATA").is_none(), "{name} is missing");
+            continue;
+        };
+        let s = skeleton_of(&path, &Options::default());
+        let body = s.report.body.clone().unwrap_or_else(|| panic!("{name}: no body report"));
+        assert_eq!(body.kind, BodyKind::Biped, "{name}: {body:?}");
+        assert!(body.confidence >= 0.5, "{name}: {body:?}");
+        assert_eq!(body.scheme, "mixamo");
+        assert_eq!(s.joints[0].name, "Hips", "{name}");
+        for n in REQUIRED {
+            index(&s, n);
+        }
+        for side in ["Left", "Right"] {
+            for n in PER_SIDE {
+                index(&s, &format!("{side}{n}"));
+            }
+        }
+        for (child, parent) in PARENT {
+            for (a, b) in [
+                (child.to_string(), parent.to_string()),
+                (child.replace("Left", "Right"), parent.replace("Left", "Right")),
+            ] {
+                let p = s.joints[index(&s, &a)].parent.map(|p| s.joints[p as usize].name.as_str());
+                assert_eq!(p, Some(b.as_str()), "{name}: the parent of {a}");
+            }
+        }
+        let (up, forward) = (body.up, body.forward);
+        let left = cross(up, forward);
+        let hips = at(&s, "Hips");
+        for n in ["Hand", "Foot", "Arm", "UpLeg"] {
+            assert!(dot(sub(at(&s, &format!("Left{n}")), hips), left) > 0.0, "{name}: Left{n}");
+            assert!(dot(sub(at(&s, &format!("Right{n}")), hips), left) < 0.0, "{name}: Right{n}");
+        }
+        // The soles reach forward of the ankles (the heel is short) or, where the feet are
+        // blocks centred under the ankles (the knight), the head's mass is in front of the
+        // neck; a figure with neither faces +z.
+        let height = dot(sub(at(&s, "Head"), at(&s, "LeftFoot")), up);
+        let reach: Real = ["Left", "Right"]
+            .iter()
+            .map(|side| {
+                let foot = at(&s, &format!("{side}Foot"));
+                let sole =
+                    sole(&s, foot, up, 0.1 * height).unwrap_or_else(|| panic!("{name}: no sole"));
+                dot(sub(sole, foot), forward)
+            })
+            .sum();
+        if reach.abs() > 0.02 * height {
+            assert!(reach > 0.0, "{name}: the soles are behind the ankles ({reach:.4})");
+        } else {
+            let head = top_centroid(&s, up, 0.12);
+            let lean = dot(sub(head, at(&s, "Neck")), forward);
+            if lean.abs() > 0.01 * height {
+                assert!(lean > 0.0, "{name}: feet say nothing, and the head is behind the neck");
+            } else {
+                // Flat, front-back symmetric (test_animation): the y-up files' convention.
+                assert!(forward[2] > 0.9, "{name}: no facing cue, and not +z: {forward:?}");
+            }
+        }
+        eprintln!(
+            "{name:<22} fit {:.2}, facing {:?}, {} joints",
+            body.confidence,
+            forward,
+            s.joints.len()
+        );
+    }
+}
+
+/// SMPL's own convention: y up, facing +z, the left hand at +x.
+#[test]
+fn smpl_faces_plus_z_with_its_left_hand_at_plus_x() {
+    let Some(path) = data_mesh("smpl_man.obj") else { return };
+    let s = skeleton_of(&path, &Options::default());
+    let body = s.report.body.clone().unwrap();
+    assert!(body.forward[2] > 0.9, "{body:?}");
+    assert!(at(&s, "LeftHand")[0] > 0.5 && at(&s, "RightHand")[0] < -0.5);
+    // Five fingers a hand, the thumb in front (+z) of the pinky.
+    for side in ["Left", "Right"] {
+        for f in ["Thumb", "Index", "Middle", "Ring", "Pinky"] {
+            for k in 1..=3 {
+                index(&s, &format!("{side}Hand{f}{k}"));
+            }
+        }
+        let thumb = at(&s, &format!("{side}HandThumb3"));
+        let pinky = at(&s, &format!("{side}HandPinky3"));
+        assert!(thumb[2] > pinky[2] + 0.05, "{side}: thumb {thumb:?}, pinky {pinky:?}");
+    }
+}
+
+/// smpl_man lying on its back in a file without an up axis (y → z): the other axis
+/// directions are tried and z fits.
+#[test]
+fn a_biped_turned_z_up_is_still_a_biped() {
+    let Some(path) = data_mesh("smpl_man.obj") else { return };
+    let mut source = mesh_io::load_path(&path, None).unwrap();
+    for p in &mut source.positions {
+        *p = [p[0], -p[2], p[1]];
+    }
+    source.normals.iter_mut().for_each(|n| *n = [n[0], -n[2], n[1]]);
+    let s = skeleton_of_source(source, &Options::default());
+    let body = s.report.body.clone().unwrap();
+    assert_eq!(body.kind, BodyKind::Biped, "{body:?}");
+    assert!(body.up[2] > 0.99, "{body:?}");
+    assert!(body.forward[1] < -0.9, "+z became -y: {body:?}");
+    assert!(at(&s, "LeftHand")[0] > 0.5);
+}
+
+/// The horse (posed, z up in a file that says nothing) and the camel are quadrupeds: legs,
+/// spine, neck and head named, the head forward.
+#[test]
+fn quadrupeds_are_recognised_and_face_their_heads() {
+    for (name, head_way) in
+        [("horse_v1987.off", [0.0, -1.0, 0.0]), ("camel_b.obj", [0.0, 0.0, 1.0])]
+    {
+        let Some(path) = data_mesh(name) else { continue };
+        let s = skeleton_of(&path, &Options::default());
+        let body = s.report.body.clone().unwrap();
+        assert_eq!(body.kind, BodyKind::Quadruped, "{name}: {body:?}");
+        assert!(dot(body.forward, head_way) > 0.9, "{name}: {body:?}");
+        assert_eq!(s.joints[0].name, "Hips");
+        for n in ["Spine", "Neck", "Head"] {
+            index(&s, n);
+        }
+        for side in ["Left", "Right"] {
+            for n in ["UpLeg", "Leg", "Foot", "ToeBase", "Shoulder", "Arm", "ForeArm", "Hand"] {
+                index(&s, &format!("{side}{n}"));
+            }
+        }
+        assert!(dot(sub(at(&s, "Head"), at(&s, "Hips")), body.forward) > 0.0, "{name}");
+    }
+}
+
+/// Hands are hands; a fish and a rubber duck are none of the three.
+#[test]
+fn hands_and_other_bodies_are_told_apart() {
+    for (name, kind) in [
+        ("hand_lowres.obj", BodyKind::Hand),
+        ("left.glb", BodyKind::Hand),
+        ("blub_lowres.obj", BodyKind::Other),
+        ("bob_small.ply", BodyKind::Other),
+    ] {
+        let path = match name {
+            "left.glb" => {
+                test_data::shared_data().map(|d| d.join("rigged/webxr_hand_left/left.glb"))
+            }
+            _ => data_mesh(name),
+        };
+        let Some(path) = path.filter(|p| p.exists()) else { continue };
+        let s = skeleton_of(&path, &Options::default());
+        let body = s.report.body.clone().unwrap();
+        assert_eq!(body.kind, kind, "{name}: {body:?}");
+        // Not a biped or quadruped: the generic names stay.
+        assert!(body.scheme.is_empty() && s.joints[0].name == "root", "{name}");
+    }
+}
+
+/// The Unity and Blender spellings, and `none`.
+#[test]
+fn unity_and_blender_spellings() {
+    let Some(path) = data_mesh("decimated_knight.off") else { return };
+    let source = mesh_io::load_path(&path, None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    let with = |scheme, kind| {
+        let o = Options { scheme, kind, ..Options::default() };
+        skeletonize::run(contracted.clone(), &o).unwrap()
+    };
+    let unity = with(Scheme::Unity, KindChoice::Auto);
+    for n in [
+        "Hips",
+        "Chest",
+        "UpperChest",
+        "LeftUpperArm",
+        "LeftLowerArm",
+        "RightUpperLeg",
+        "RightLowerLeg",
+        "LeftToes",
+    ] {
+        index(&unity, n);
+    }
+    let blender = with(Scheme::Blender, KindChoice::Auto);
+    for n in [
+        "hips",
+        "spine",
+        "chest",
+        "neck",
+        "head",
+        "upper_arm.L",
+        "forearm.R",
+        "thigh.L",
+        "shin.R",
+        "foot.L",
+        "toe.R",
+    ] {
+        index(&blender, n);
+    }
+    let mixamo = with(Scheme::Mixamo, KindChoice::Auto);
+    // The same joints, spelled differently.
+    assert_eq!(mixamo.joints.len(), unity.joints.len());
+    assert_eq!(mixamo.joints.len(), blender.joints.len());
+    for (a, b) in mixamo.joints.iter().zip(&blender.joints) {
+        assert_eq!(a.position, b.position);
+    }
+    let none = with(Scheme::Mixamo, KindChoice::None);
+    assert_eq!(none.joints[0].name, "root");
+    assert!(none.report.body.is_none());
+}

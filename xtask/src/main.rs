@@ -26,9 +26,9 @@ tasks:
                                           into OUT (default: out/<mesh>.dae; a .glb or
                                           .gltf OUT is written by gltf-write); --keep
                                           keeps every frame and a picture of each
-    [--joints N] [--skeleton FILE] [--method heat|geodesic] [--heat-strength C]
-    [--distance-to joints|bones]
-    [--demo-animation] [--collada-version 1.5.0|1.4.1] [--up-axis x|y|z]
+    [--joints N] [--skeleton-kind auto|biped|quadruped|none] [--names mixamo|unity|blender]
+    [--skeleton FILE] [--method heat|geodesic] [--heat-strength C] [--distance-to joints|bones]
+    [--demo-animation [bend|walk]] [--collada-version 1.5.0|1.4.1] [--up-axis x|y|z]
                                           passed on to the stage they belong to
   bench [--quick]                         criterion benches (skipped with --quick),
                                           then a size-series table of the stage binaries

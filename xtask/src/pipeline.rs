@@ -27,8 +27,10 @@ fn extra_for<'a>(extra: &'a [(&'static str, String)], stage: &str) -> Vec<&'a st
 
 /// Pipeline options handed on to a stage: (our flag, stage, its flag, what the value is —
 /// `None` for a switch). `writer` stands for whichever writer runs last.
-const FORWARDED: [(&str, &str, &str, Option<&str>); 8] = [
+const FORWARDED: [(&str, &str, &str, Option<&str>); 10] = [
     ("--joints", "skeletonize", "--joints", Some("a joint count")),
+    ("--skeleton-kind", "skeletonize", "--skeleton-kind", Some("auto, biped, quadruped or none")),
+    ("--names", "skeletonize", "--names", Some("mixamo, unity or blender")),
     ("--skeleton", "skinweights", "--skeleton", Some("a skeleton file")),
     ("--method", "skinweights", "--method", Some("heat or geodesic")),
     ("--heat-strength", "skinweights", "--heat-strength", Some("a number")),
@@ -51,6 +53,14 @@ fn parse(args: &[String]) -> Result<Args, String> {
             extra.push((stage, to.to_string()));
             if let Some(what) = what {
                 extra.push((stage, value(what)?));
+            } else if a == "--demo-animation" {
+                // An optional clip name.
+                if let Some(clip) =
+                    it.clone().next().filter(|c| ["bend", "walk"].contains(&c.as_str()))
+                {
+                    extra.push((stage, clip.clone()));
+                    it.next();
+                }
             }
             continue;
         }

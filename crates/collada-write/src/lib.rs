@@ -16,10 +16,7 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
-use rig_geom::{
-    cross, mat4_mul as mul, mat4_rigid_inverse, mat4_rotation, norm, scale, Mat4, Real, Vec3,
-    MAT4_IDENTITY,
-};
+use rig_geom::{cross, mat4_rigid_inverse, norm, scale, Mat4, Real, Vec3, MAT4_IDENTITY};
 use rig_ir::Rig;
 use xml::writer::{EmitterConfig, EventWriter, XmlEvent};
 
@@ -100,21 +97,21 @@ fn bone_tips(positions: &[Vec3], children: &[Vec<usize>], world: &[Mat4]) -> Vec
 }
 
 /// Every joint's bind frame in the user's coordinates ([`rig_geom::bind_frames`], the
-/// forward direction from the skeleton's mirror plane where it was made symmetric).
+/// forward direction the named body faces, or from the skeleton's mirror plane where it
+/// was made symmetric: [`rig_ir::SkeletonReport::lateral`]).
 pub fn bind_frames(rig: &Rig, up: Vec3) -> Vec<Mat4> {
     let s = &rig.skeleton;
     let positions: Vec<Vec3> = s.joints.iter().map(|j| j.position).collect();
     let parents: Vec<Option<u32>> = s.joints.iter().map(|j| j.parent).collect();
-    let mirror = s.report.mirror.filter(|m| m.used).map(|m| m.normal);
-    rig_geom::bind_frames(&positions, &parents, up, mirror)
+    rig_geom::bind_frames(&positions, &parents, up, s.report.lateral(up))
 }
 
 /// Options of `collada-write`; see `collada-write --help`.
 #[derive(Debug, Clone)]
 pub struct Options {
     pub version: Version,
-    /// Add a one-second clip bending every joint that has a parent and a child.
-    pub demo_animation: bool,
+    /// Add a one-second demo clip: every inner joint bending, or (for a named biped) a walk.
+    pub demo: Option<rig_geom::clip::Demo>,
     /// Bend of the demo clip at its end, degrees.
     pub demo_degrees: Real,
     /// `xs:dateTime` for `<created>` and `<modified>`.
@@ -129,7 +126,7 @@ impl Default for Options {
     fn default() -> Options {
         Options {
             version: Version::V1_5_0,
-            demo_animation: false,
+            demo: None,
             demo_degrees: 30.0,
             created: DEFAULT_CREATED.to_string(),
             unit_name: "meter".to_string(),
@@ -189,6 +186,20 @@ pub fn sanitize(raw: &str) -> String {
         s.insert(0, '_');
     }
     s
+}
+
+/// A joint's `name` attribute: its name as given (`mixamorig:Hips`, `upper_arm.L`) —
+/// importers show it as the bone's name — with white space collapsed (an `xs:token`) and
+/// control characters replaced by `_`; `id` when nothing is left. Its `id` and `sid` are
+/// [`sanitize`]d.
+pub fn display_name(raw: &str, id: &str) -> String {
+    let spaced = raw.split_whitespace().collect::<Vec<_>>().join(" ");
+    let token: String = spaced.chars().map(|c| if c.is_control() { '_' } else { c }).collect();
+    if token.is_empty() {
+        id.to_string()
+    } else {
+        token
+    }
 }
 
 /// Unique ids: sanitised, then suffixed `_2`, `_3`, ... until unused.
@@ -560,34 +571,42 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     let local = rig_geom::local_frames(&world, &parents);
     let children = rig_ir::children_of(joints);
 
-    if options.demo_animation {
-        let animated: Vec<usize> = (0..joints.len())
-            .filter(|&k| joints[k].parent.is_some() && !children[k].is_empty())
-            .collect();
-        if !animated.is_empty() {
+    if let Some(demo) = options.demo {
+        let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
+        let up = options.up_axis.vector();
+        let clip = rig_geom::clip::demo_clip(
+            demo,
+            &names,
+            &world,
+            &parents,
+            up,
+            skeleton.report.facing(up),
+            options.demo_degrees,
+        )
+        .map_err(|e| Error::BadOption(format!("--demo-animation: {e}")))?;
+        if !clip.tracks.is_empty() {
+            let count = clip.times.len();
+            let times = numbers(clip.times.iter().copied());
+            let linear = vec!["LINEAR"; count].join(" ");
             w.open("library_animations", &[])?;
-            for &k in &animated {
-                let id = &joint_ids[k];
+            for (k, keys) in &clip.tracks {
+                let id = &joint_ids[*k];
                 let anim = ids.take(&format!("{id}-anim"));
                 w.open("animation", &[("id", &anim), ("name", id)])?;
-                let out = matrices([0.0, 0.5, 1.0].map(|t: Real| {
-                    let bend =
-                        mat4_rotation([1.0, 0.0, 0.0], (options.demo_degrees * t).to_radians());
-                    mul(&local[k], &bend)
-                }));
                 let input = format!("{anim}-input");
-                w.source(&input, "float_array", 3, "0 0.5 1", 1, &[("TIME", "float")])?;
+                w.source(&input, "float_array", count, &times, 1, &[("TIME", "float")])?;
                 let output = format!("{anim}-output");
-                w.source(&output, "float_array", 48, &out, 16, &[("TRANSFORM", "float4x4")])?;
-                let interp = format!("{anim}-interpolation");
+                let out = matrices(keys.iter().copied());
                 w.source(
-                    &interp,
-                    "Name_array",
-                    3,
-                    "LINEAR LINEAR LINEAR",
-                    1,
-                    &[("INTERPOLATION", "name")],
+                    &output,
+                    "float_array",
+                    16 * count,
+                    &out,
+                    16,
+                    &[("TRANSFORM", "float4x4")],
                 )?;
+                let interp = format!("{anim}-interpolation");
+                w.source(&interp, "Name_array", count, &linear, 1, &[("INTERPOLATION", "name")])?;
                 let sampler = format!("{anim}-sampler");
                 w.open("sampler", &[("id", &sampler)])?;
                 w.leaf("input", &[("semantic", "INPUT"), ("source", &format!("#{input}"))], "")?;
@@ -639,7 +658,8 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
             }
             Step::Open(k) => {
                 let id = &joint_ids[k];
-                w.open("node", &[("id", id), ("name", id), ("sid", id), ("type", "JOINT")])?;
+                let name = display_name(&joints[k].name, id);
+                w.open("node", &[("id", id), ("name", &name), ("sid", id), ("type", "JOINT")])?;
                 w.leaf("matrix", &[("sid", "transform")], &matrices([local[k]]))?;
                 stack.push(Step::Close(k));
                 for &c in children[k].iter().rev() {
@@ -679,6 +699,9 @@ mod tests {
         assert_eq!(sanitize("left hand:01"), "left_hand_01");
         assert_eq!(sanitize("3d"), "_3d");
         assert_eq!(sanitize("ok.name-2"), "ok.name-2");
+        assert_eq!(display_name("mixamorig:Hips", "mixamorig_Hips"), "mixamorig:Hips");
+        assert_eq!(display_name("a\tb\u{7}  c", "x"), "a b_ c");
+        assert_eq!(display_name(" \n", "joint_3"), "joint_3");
         let mut ids = Ids::default();
         assert_eq!(ids.take("root"), "root");
         assert_eq!(ids.take("root"), "root_2");

@@ -109,7 +109,8 @@ fn inconsistent_rig_frames_are_refused_without_output() {
 #[test]
 fn golden_document_of_spot_control_mesh() {
     let rig = common::rig_of(&fixture("spot_control_mesh.obj"));
-    let opts = collada_write::Options { demo_animation: true, ..Default::default() };
+    let opts =
+        collada_write::Options { demo: Some(rig_geom::clip::Demo::Bend), ..Default::default() };
     let got = String::from_utf8(common::dae_of(&rig, &opts)).unwrap();
     let path = test_data::root().join("crates/collada-write/tests/golden/spot_control_mesh.dae");
     let want = std::fs::read_to_string(&path).unwrap_or_default();

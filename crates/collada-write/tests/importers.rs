@@ -30,17 +30,27 @@ fn every_dev_mesh_loads_skinned_in_every_importer() {
     }
     let variants = [
         ("15", Options::default()),
-        ("15anim", Options { demo_animation: true, ..Default::default() }),
+        ("15anim", Options { demo: Some(rig_geom::clip::Demo::Bend), ..Default::default() }),
         (
             "141anim",
-            Options { version: Version::V1_4_1, demo_animation: true, ..Default::default() },
+            Options {
+                version: Version::V1_4_1,
+                demo: Some(rig_geom::clip::Demo::Bend),
+                ..Default::default()
+            },
         ),
+        ("15walk", Options { demo: Some(rig_geom::clip::Demo::Walk), ..Default::default() }),
     ];
     let mut files: Vec<Vec<PathBuf>> = vec![Vec::new(); variants.len()];
     for path in &meshes {
         let stem = path.file_stem().unwrap().to_string_lossy().to_string();
         let rig = common::rig_of(path);
+        let biped =
+            rig.skeleton.report.body.as_ref().is_some_and(|b| b.kind == rig_ir::BodyKind::Biped);
         for (v, (tag, options)) in variants.iter().enumerate() {
+            if *tag == "15walk" && !biped {
+                continue;
+            }
             let out = dir.join(format!("{stem}.{tag}.dae"));
             std::fs::write(&out, common::dae_of(&rig, options)).unwrap();
             files[v].push(out);
@@ -64,16 +74,16 @@ fn every_dev_mesh_loads_skinned_in_every_importer() {
                 .stderr(std::process::Stdio::piped())
                 .spawn()
                 .expect("cannot run python3 check-dae");
-            (tag, child)
+            (tag, files.len(), child)
         })
         .collect();
     let mut failed = Vec::new();
-    for (tag, child) in children {
+    for (tag, count, child) in children {
         let o = child.wait_with_output().unwrap();
         let out = String::from_utf8_lossy(&o.stdout);
         let passed = out.matches("=> PASS").count();
-        eprintln!("{tag}: {passed} of {} files pass (exit {:?})", meshes.len(), o.status.code());
-        if !o.status.success() {
+        eprintln!("{tag}: {passed} of {count} files pass (exit {:?})", o.status.code());
+        if !o.status.success() || count == 0 {
             failed.push(format!("{tag}:\n{out}\n{}", String::from_utf8_lossy(&o.stderr)));
         }
     }

@@ -84,7 +84,8 @@ fn skeleton_weights_and_mesh_read_back_equal_the_rig() {
 #[test]
 fn demo_animation_animates_every_inner_joint_and_versions_differ_only_in_the_header() {
     let rig = rig_of(&fixture("hand_lowres.obj"));
-    let opts = collada_write::Options { demo_animation: true, ..Default::default() };
+    let opts =
+        collada_write::Options { demo: Some(rig_geom::clip::Demo::Bend), ..Default::default() };
     let v15 = String::from_utf8(dae_of(&rig, &opts)).unwrap();
     let inner = rig
         .skeleton
@@ -115,12 +116,14 @@ fn demo_animation_animates_every_inner_joint_and_versions_differ_only_in_the_hea
 #[test]
 fn the_same_rig_gives_the_same_bytes() {
     let rig = rig_of(&fixture("bob_small.ply"));
-    let opts = collada_write::Options { demo_animation: true, ..Default::default() };
+    let opts =
+        collada_write::Options { demo: Some(rig_geom::clip::Demo::Bend), ..Default::default() };
     assert_eq!(dae_of(&rig, &opts), dae_of(&rig, &opts));
 }
 
-/// Names that are not NCNames (a skeleton file's "left hand:01") are sanitised, and ids
-/// stay unique even when a joint is named like the mesh.
+/// Names that are not NCNames (a skeleton file's "left hand:01", Mixamo's
+/// "mixamorig:Hips") give sanitised ids and sids, unique even when a joint is named like
+/// the mesh, while the joint node's `name` — the bone name importers show — stays as given.
 #[test]
 fn names_are_sanitised_and_unique() {
     let mut rig = rig_of(&fixture("bob_small.ply"));
@@ -142,6 +145,13 @@ fn names_are_sanitised_and_unique() {
     let back = read_back(&text);
     assert_eq!(back.joint_names[0], "bob_small");
     assert_eq!(back.joint_names[1], "left_hand_01");
+    let joint = |sid: &str| {
+        doc.descendants()
+            .find(|n| n.attribute("type") == Some("JOINT") && n.attribute("sid") == Some(sid))
+            .and_then(|n| n.attribute("name"))
+    };
+    assert_eq!(joint("left_hand_01"), Some("left hand:01"));
+    assert_eq!(joint("bob_small_2").or(joint("bob_small")), Some("bob_small"));
 }
 
 /// meshrig's own COLLADA reader gives back the user's mesh from a written document: every

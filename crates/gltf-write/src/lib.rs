@@ -25,9 +25,7 @@ use std::collections::{BTreeMap, HashSet};
 
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
-use rig_geom::{
-    mat4_mul, mat4_rigid_inverse, mat4_rotation, quaternion_of, FastMap, Mat4, Real, UpAxis, Vec3,
-};
+use rig_geom::{mat4_rigid_inverse, quaternion_of, FastMap, Mat4, Real, UpAxis, Vec3};
 use rig_ir::Rig;
 
 /// Influences per vertex that every importer skins (JOINTS_0/WEIGHTS_0 only).
@@ -36,8 +34,8 @@ pub const MAX_INFLUENCES: usize = 4;
 /// Options of `gltf-write`; see `gltf-write --help`.
 #[derive(Debug, Clone)]
 pub struct Options {
-    /// Add a one-second clip bending every joint that has a parent and a child.
-    pub demo_animation: bool,
+    /// Add a one-second demo clip: every inner joint bending, or (for a named biped) a walk.
+    pub demo: Option<rig_geom::clip::Demo>,
     /// Bend of the demo clip at its end, degrees.
     pub demo_degrees: Real,
     /// The up axis of the rig's coordinates; the file is turned to glTF's +y.
@@ -48,7 +46,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Options {
-        Options { demo_animation: false, demo_degrees: 30.0, up_axis: UpAxis::Y, unit_meter: 1.0 }
+        Options { demo: None, demo_degrees: 30.0, up_axis: UpAxis::Y, unit_meter: 1.0 }
     }
 }
 
@@ -399,8 +397,8 @@ pub fn build(rig: &Rig, options: &Options) -> Result<Document, Error> {
         finite("joint position", k, p)?;
     }
     let parents: Vec<Option<u32>> = joints.iter().map(|j| j.parent).collect();
-    let mirror = skeleton.report.mirror.filter(|m| m.used).map(|m| m.normal);
-    let world: Vec<Mat4> = rig_geom::bind_frames(&joint_pos, &parents, up, mirror)
+    let lateral = skeleton.report.lateral(up);
+    let world: Vec<Mat4> = rig_geom::bind_frames(&joint_pos, &parents, up, lateral)
         .into_iter()
         .map(|m| {
             let r = [
@@ -504,33 +502,45 @@ pub fn build(rig: &Rig, options: &Options) -> Result<Document, Error> {
     let v = buf.view(&f32_bytes(&ibm), None);
     let ibm_accessor = buf.accessor(v, 0, joints.len(), C::F32, T::Mat4, None);
 
-    // Demo clip: each joint with a parent and a child bends about its own +x.
-    let animated: Vec<usize> = (0..joints.len())
-        .filter(|&k| {
-            options.demo_animation && joints[k].parent.is_some() && !children[k].is_empty()
-        })
-        .collect();
+    // The demo clip: rotation keys of the animated joints.
+    let clip = match options.demo {
+        None => None,
+        Some(demo) => {
+            let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
+            let world_user = rig_geom::bind_frames(&joint_pos, &parents, up, lateral);
+            Some(
+                rig_geom::clip::demo_clip(
+                    demo,
+                    &names,
+                    &world_user,
+                    &parents,
+                    up,
+                    skeleton.report.facing(up),
+                    options.demo_degrees,
+                )
+                .map_err(|e| Error::BadOption(format!("--demo-animation: {e}")))?,
+            )
+        }
+    };
     let mut animation = None;
-    if !animated.is_empty() {
-        let times = [[0.0f32], [0.5], [1.0]];
+    let animated = clip.as_ref().map_or(0, |c| c.tracks.len());
+    if let Some(clip) = clip.filter(|c| !c.tracks.is_empty()) {
+        let count = clip.times.len();
+        let times: Vec<[f32; 1]> = clip.times.iter().map(|&t| [t as f32]).collect();
         let v = buf.view(&f32_bytes(&times), None);
-        let input = buf.accessor(v, 0, 3, C::F32, T::Scalar, Some(bounds(&times)));
-        let keys: Vec<[f32; 4]> = animated
+        let input = buf.accessor(v, 0, count, C::F32, T::Scalar, Some(bounds(&times)));
+        // Keys are local transforms in the user's axes; a local rotation is the same after
+        // the turn to +y (Rp⁻¹ Rk = (T Rp)⁻¹ (T Rk)), and translations stay the bind's.
+        let keys: Vec<[f32; 4]> = clip
+            .tracks
             .iter()
-            .flat_map(|&k| {
-                let local = local[k];
-                [0.0, 0.5, 1.0].map(|t: Real| {
-                    let bend =
-                        mat4_rotation([1.0, 0.0, 0.0], (options.demo_degrees * t).to_radians());
-                    rotation(&mat4_mul(&local, &bend)).map(|x| x as f32)
-                })
-            })
+            .flat_map(|(_, keys)| keys.iter().map(|m| rotation(m).map(|x| x as f32)))
             .collect();
         let v = buf.view(&f32_bytes(&keys), None);
         let mut samplers = Vec::new();
         let mut channels = Vec::new();
-        for (i, &k) in animated.iter().enumerate() {
-            let output = buf.accessor(v, 48 * i, 3, C::F32, T::Vec4, None);
+        for (i, &(k, _)) in clip.tracks.iter().enumerate() {
+            let output = buf.accessor(v, 16 * count * i, count, C::F32, T::Vec4, None);
             let sampler = json::Index::push(
                 &mut samplers,
                 json::animation::Sampler {
@@ -554,7 +564,7 @@ pub fn build(rig: &Rig, options: &Options) -> Result<Document, Error> {
             });
         }
         animation = Some(json::Animation {
-            name: Some("demo".to_string()),
+            name: Some(clip.name.to_string()),
             channels,
             samplers,
             extensions: None,
@@ -653,7 +663,7 @@ pub fn build(rig: &Rig, options: &Options) -> Result<Document, Error> {
         truncated_vertices: truncated,
         computed_normals: !has_normals,
         renamed,
-        animated_joints: animated.len(),
+        animated_joints: animated,
     };
     Ok(Document { root, bin: data, summary })
 }

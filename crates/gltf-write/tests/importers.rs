@@ -1,5 +1,5 @@
 //! The whole pipeline's `.glb` for every dev mesh of `../shared/data` (and the fixtures),
-//! static and with the demo clip, through `../shared/gltf/check-gltf`: the Khronos
+//! static, with the demo bend and (bipeds) the walk clip, through `../shared/gltf/check-gltf`: the Khronos
 //! glTF-Validator, check-gltf's structural checks (IBMs against the default pose, weight
 //! sums, pygltflib), three.js's GLTFLoader with posing, Assimp, Blender 3.4 and Blender 5
 //! (bpy) when installed.
@@ -31,13 +31,19 @@ fn every_dev_mesh_loads_skinned_in_every_gltf_importer() {
     }
     let variants = [
         ("static", Options::default()),
-        ("anim", Options { demo_animation: true, ..Default::default() }),
+        ("anim", Options { demo: Some(rig_geom::clip::Demo::Bend), ..Default::default() }),
+        ("walk", Options { demo: Some(rig_geom::clip::Demo::Walk), ..Default::default() }),
     ];
     let mut files: Vec<Vec<PathBuf>> = vec![Vec::new(); variants.len()];
     for path in &meshes {
         let stem = path.file_stem().unwrap().to_string_lossy().to_string();
         let rig = common::rig_of(path);
+        let biped =
+            rig.skeleton.report.body.as_ref().is_some_and(|b| b.kind == rig_ir::BodyKind::Biped);
         for (v, (tag, options)) in variants.iter().enumerate() {
+            if *tag == "walk" && !biped {
+                continue;
+            }
             let out = dir.join(format!("{stem}.{tag}.glb"));
             std::fs::write(&out, common::glb_of(&rig, options)).unwrap();
             files[v].push(out);
@@ -48,6 +54,7 @@ fn every_dev_mesh_loads_skinned_in_every_gltf_importer() {
         .iter()
         .zip(&files)
         .map(|((tag, _), files)| {
+            let count = files.len();
             let child = Command::new("python3")
                 .arg(&check)
                 .args(files)
@@ -55,16 +62,16 @@ fn every_dev_mesh_loads_skinned_in_every_gltf_importer() {
                 .stderr(std::process::Stdio::piped())
                 .spawn()
                 .expect("cannot run python3 check-gltf");
-            (tag, child)
+            (tag, count, child)
         })
         .collect();
     let mut failed = Vec::new();
-    for (tag, child) in children {
+    for (tag, count, child) in children {
         let o = child.wait_with_output().unwrap();
         let out = String::from_utf8_lossy(&o.stdout);
         let passed = out.matches("=> PASS").count();
-        eprintln!("{tag}: {passed} of {} files pass (exit {:?})", meshes.len(), o.status.code());
-        if !o.status.success() || passed != meshes.len() {
+        eprintln!("{tag}: {passed} of {count} files pass (exit {:?})", o.status.code());
+        if !o.status.success() || passed != count || count == 0 {
             failed.push(format!("{tag}:\n{out}\n{}", String::from_utf8_lossy(&o.stderr)));
         }
     }

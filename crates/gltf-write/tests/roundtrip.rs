@@ -116,7 +116,10 @@ fn a_z_up_mesh_in_centimetres_is_turned_to_y_up_metres() {
 #[test]
 fn the_demo_clip_bends_every_joint_with_a_parent_and_a_child() {
     let rig = common::rig_of(&fixture("cat_lowres.obj"));
-    let glb = common::glb_of(&rig, &Options { demo_animation: true, ..Default::default() });
+    let glb = common::glb_of(
+        &rig,
+        &Options { demo: Some(rig_geom::clip::Demo::Bend), ..Default::default() },
+    );
     let back = common::read_back(&glb);
     let children = rig_ir::children_of(&rig.skeleton.joints);
     let inner = (0..children.len())

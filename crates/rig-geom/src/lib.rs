@@ -4,6 +4,7 @@
 //! Everything is deterministic: ties are broken by point index.
 
 mod bvh;
+pub mod clip;
 mod frames;
 mod graph;
 mod inside;

@@ -315,6 +315,34 @@ pub struct SkeletonReport {
     pub body: Option<BodyReport>,
 }
 
+impl SkeletonReport {
+    /// The way the named body faces (unit), when it stands along `up`.
+    pub fn facing(&self, up: [Real; 3]) -> Option<[Real; 3]> {
+        let dot = |a: [Real; 3], b: [Real; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        self.body
+            .as_ref()
+            .filter(|b| !b.scheme.is_empty() && dot(b.up, up) > 0.99)
+            .map(|b| b.forward)
+    }
+
+    /// The direction bind frames take as the body's side for bones along `up` (unit): the
+    /// named body's left when it stands along `up`, else the mirror plane's normal when the
+    /// skeleton was made symmetric about it.
+    pub fn lateral(&self, up: [Real; 3]) -> Option<[Real; 3]> {
+        match self.facing(up) {
+            Some(f) => {
+                let u = up;
+                Some([
+                    u[1] * f[2] - u[2] * f[1],
+                    u[2] * f[0] - u[0] * f[2],
+                    u[0] * f[1] - u[1] * f[0],
+                ])
+            }
+            None => self.mirror.filter(|m| m.used).map(|m| m.normal),
+        }
+    }
+}
+
 /// The kind of body a skeleton is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BodyKind {

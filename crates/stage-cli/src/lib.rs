@@ -435,13 +435,31 @@ impl Axis {
     }
 }
 
+/// The writers' demo clips.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DemoClip {
+    Bend,
+    Walk,
+}
+
+impl DemoClip {
+    pub fn demo(self) -> rig_geom::clip::Demo {
+        match self {
+            DemoClip::Bend => rig_geom::clip::Demo::Bend,
+            DemoClip::Walk => rig_geom::clip::Demo::Walk,
+        }
+    }
+}
+
 /// Options both writers (`collada-write`, `gltf-write`) take.
 #[derive(Debug, Clone, clap::Args)]
 pub struct WriterArgs {
-    /// Add a one-second clip that bends every joint with a parent and a child.
-    #[arg(long)]
-    pub demo_animation: bool,
-    /// How far the demo clip bends each joint, in degrees.
+    /// Add a one-second demo clip: `bend` (the default when no CLIP is given) bends every
+    /// joint with a parent and a child; `walk` plays a walk cycle written against Mixamo's
+    /// names on a rig `skeletonize` named as a biped (any --names scheme).
+    #[arg(long, value_enum, value_name = "CLIP", num_args = 0..=1, default_missing_value = "bend")]
+    pub demo_animation: Option<DemoClip>,
+    /// How far the bend clip bends each joint, in degrees.
     #[arg(
         long,
         value_name = "DEG",

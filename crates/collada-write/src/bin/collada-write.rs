@@ -135,7 +135,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let unit_meter = w.unit_meter.unwrap_or(declared.unit_meter);
     let options = Options {
         version: cli.version,
-        demo_animation: w.demo_animation,
+        demo: w.demo_animation.map(stage_cli::DemoClip::demo),
         demo_degrees: w.demo_degrees,
         created,
         unit_name: cli.unit_name.unwrap_or_else(|| collada_write::unit_name_for(unit_meter).into()),
@@ -166,7 +166,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
         rig.skeleton.contracted.graph.source.positions.len(),
         rig.skeleton.contracted.graph.source.triangles.len(),
         rig.skeleton.joints.len(),
-        if options.demo_animation { ", demo animation" } else { "" }
+        match options.demo {
+            Some(rig_geom::clip::Demo::Walk) => ", walk animation",
+            Some(_) => ", demo animation",
+            None => "",
+        }
     ));
     Ok(())
 }

@@ -149,7 +149,8 @@ pub fn read_back(text: &str) -> ReadBack {
         if node.attribute("type") == Some("JOINT") {
             let sid = node.attribute("sid").unwrap();
             assert_eq!(node.attribute("id"), Some(sid));
-            assert_eq!(node.attribute("name"), Some(sid));
+            // The name is the joint's own (it may not be an NCName); the sid sanitised.
+            assert!(node.attribute("name").is_some_and(|n| !n.is_empty()));
             let j = joint_names.iter().position(|n| n == sid).unwrap();
             scene_positions[j] = [here[0][3], here[1][3], here[2][3]];
             scene_frames[j] = here;

@@ -82,7 +82,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let declared = Options::for_mesh(src);
     let w = &cli.writer;
     let options = Options {
-        demo_animation: w.demo_animation,
+        demo: w.demo_animation.map(stage_cli::DemoClip::demo),
         demo_degrees: w.demo_degrees,
         up_axis: w.up_axis.map_or(declared.up_axis, Axis::up),
         unit_meter: w.unit_meter.unwrap_or(declared.unit_meter),
@@ -144,7 +144,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
         s.joints,
         if s.computed_normals { ", normals computed" } else { "" },
         if s.animated_joints > 0 {
-            format!(", demo animation of {} joints", s.animated_joints)
+            let clip = match options.demo {
+                Some(rig_geom::clip::Demo::Walk) => "walk",
+                _ => "demo",
+            };
+            format!(", {clip} animation of {} joints", s.animated_joints)
         } else {
             String::new()
         },

@@ -228,3 +228,42 @@ pub fn read_back(glb: &[u8]) -> ReadBack {
         animation_channels,
     }
 }
+
+/// The world matrix of every named node at key `key` of the file's first animation (its
+/// rotation channels applied over the nodes' own transforms), by node name.
+pub fn posed(glb: &[u8], key: usize) -> std::collections::BTreeMap<String, [[f64; 4]; 4]> {
+    let (json, bin) = chunks(glb);
+    let mut nodes: Vec<Value> = json["nodes"].as_array().unwrap().clone();
+    let anim = &json["animations"][0];
+    for ch in anim["channels"].as_array().unwrap() {
+        assert_eq!(ch["target"]["path"], "rotation");
+        let sampler = &anim["samplers"][n(&ch["sampler"])];
+        let keys = accessor(&json, bin, n(&sampler["output"]));
+        nodes[n(&ch["target"]["node"])]["rotation"] = serde_json::json!(keys[key]);
+    }
+    let mut parent = vec![None; nodes.len()];
+    for (p, node) in nodes.iter().enumerate() {
+        for c in node.get("children").and_then(Value::as_array).into_iter().flatten() {
+            parent[n(c)] = Some(p);
+        }
+    }
+    (0..nodes.len())
+        .filter_map(|k| {
+            let name = nodes[k].get("name")?.as_str()?.to_string();
+            let mut m = local_of(&nodes[k]);
+            let mut at = k;
+            while let Some(p) = parent[at] {
+                m = mat_mul(&local_of(&nodes[p]), &m);
+                at = p;
+            }
+            Some((name, m))
+        })
+        .collect()
+}
+
+/// How many keys the first animation has.
+pub fn key_count(glb: &[u8]) -> usize {
+    let (json, bin) = chunks(glb);
+    let anim = &json["animations"][0];
+    accessor(&json, bin, n(&anim["samplers"][0]["input"])).len()
+}

@@ -175,3 +175,68 @@ fn mesh_io_reads_a_written_document_back_as_the_users_mesh() {
         }
     }
 }
+
+/// A named symmetric biped's rest pose is mirror-symmetric, rolls included: read back from
+/// the document, every `Right…` joint's bind frame is its `Left…` twin's reflected across
+/// the mirror plane (bone axis +y and roll axis +z reflected, +x reflected and negated to
+/// stay right-handed: Blender's convention for `.L`/`.R` bones), and bones along the up
+/// axis roll towards the body's forward direction.
+#[test]
+fn named_left_and_right_bind_frames_are_mirror_images() {
+    let Some(path) = test_data::shared_mesh("smpl_man.obj") else {
+        assert!(std::env::var_os("MESHRIG_REQUIRE_DATA").is_none(), "smpl_man.obj is missing");
+        return;
+    };
+    let rig = rig_of(&path);
+    let m = rig.skeleton.report.mirror.expect("smpl_man has a mirror plane");
+    let body = rig.skeleton.report.body.clone().expect("smpl_man is named");
+    let n = m.normal;
+    let reflect = |v: [f64; 3]| {
+        let d = rig_geom::dot(v, n);
+        rig_geom::sub(v, rig_geom::scale(n, 2.0 * d))
+    };
+    let text = String::from_utf8(dae_of(&rig, &Default::default())).unwrap();
+    let back = read_back(&text);
+    let column = |f: &rig_geom::Mat4, c: usize| [f[0][c], f[1][c], f[2][c]];
+    let mut pairs = 0;
+    let mut worst: f64 = 0.0;
+    for (l, name) in back.joint_names.iter().enumerate() {
+        let Some(stem) = name.strip_prefix("Left") else { continue };
+        let r = back.joint_names.iter().position(|x| *x == format!("Right{stem}")).unwrap();
+        let (fl, fr) = (&back.bind_frames[l], &back.bind_frames[r]);
+        for (c, sign) in [(0, -1.0), (1, 1.0), (2, 1.0)] {
+            let want = rig_geom::scale(reflect(column(fl, c)), sign);
+            let err = rig_geom::dist(column(fr, c), want);
+            worst = worst.max(err);
+            assert!(err < 0.05, "{name} / Right{stem}: axis {c} off by {err:.4}");
+        }
+        pairs += 1;
+    }
+    eprintln!("smpl_man: {pairs} named pairs, worst axis difference {worst:.2e}");
+    assert!(pairs >= 20, "{pairs}");
+    // The spine's bones point up; their +z rolls towards the body's front.
+    let spine = back.joint_names.iter().position(|x| x == "Spine").unwrap();
+    let z = column(&back.bind_frames[spine], 2);
+    assert!(rig_geom::dot(z, body.forward) > 0.9, "Spine's +z {z:?}");
+}
+
+/// An OBJ/OFF declares no up axis; the writers then record the one the named body stands
+/// along: the horse (hooves at −z) is written Z_UP, smpl_man stays Y_UP.
+#[test]
+fn the_named_body_gives_the_up_axis_a_file_did_not_declare() {
+    for (name, up) in
+        [("horse_v1987.off", rig_geom::UpAxis::Z), ("smpl_man.obj", rig_geom::UpAxis::Y)]
+    {
+        let Some(path) = test_data::shared_mesh(name) else {
+            assert!(std::env::var_os("MESHRIG_REQUIRE_DATA").is_none(), "{name} is missing");
+            continue;
+        };
+        let rig = rig_of(&path);
+        assert!(rig.skeleton.contracted.graph.source.up_axis.is_none());
+        let options = collada_write::Options::for_rig(&rig);
+        assert_eq!(options.up_axis, up, "{name}");
+        let text = String::from_utf8(dae_of(&rig, &options)).unwrap();
+        let want = format!("<up_axis>{}</up_axis>", collada_write::up_axis_name(up));
+        assert!(text.contains(&want), "{name}: {want}");
+    }
+}

@@ -51,6 +51,19 @@ impl Default for Options {
 }
 
 impl Options {
+    /// The defaults for a rig: the up axis and unit its mesh file declared (glTF,
+    /// COLLADA, FBX) or, where it declared no up axis, the one `skeletonize` found the
+    /// named body standing along (a z-up OBJ horse).
+    pub fn for_rig(rig: &Rig) -> Options {
+        let mut options = Options::for_mesh(&rig.skeleton.contracted.graph.source);
+        if rig.skeleton.contracted.graph.source.up_axis.is_none() {
+            if let Some(up) = rig.skeleton.report.body_up_axis().and_then(UpAxis::from_index) {
+                options.up_axis = up;
+            }
+        }
+        options
+    }
+
     /// The defaults, with the up axis and unit the mesh file declared (glTF, COLLADA).
     pub fn for_mesh(src: &rig_ir::SourceMesh) -> Options {
         Options {

@@ -211,6 +211,21 @@ fn skeleton_summary(s: &mut String, k: &Skeleton) {
         r.tips_split,
         r.loops_cut.len()
     );
+    if let Some(b) = &r.body {
+        let _ = writeln!(
+            s,
+            "  body: {} (fit {:.2}), up ({:.2}, {:.2}, {:.2}), facing ({:.2}, {:.2}, {:.2}), names: {}",
+            b.kind.name(),
+            b.confidence,
+            b.up[0],
+            b.up[1],
+            b.up[2],
+            b.forward[0],
+            b.forward[1],
+            b.forward[2],
+            if b.scheme.is_empty() { "generic" } else { &b.scheme }
+        );
+    }
     for cut in &r.loops_cut {
         let _ = writeln!(
             s,

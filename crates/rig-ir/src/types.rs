@@ -316,6 +316,13 @@ pub struct SkeletonReport {
 }
 
 impl SkeletonReport {
+    /// The axis (0 = x, 1 = y, 2 = z) the named body stands along when that is a positive
+    /// axis direction: the up axis to record where the file declared none.
+    pub fn body_up_axis(&self) -> Option<u8> {
+        let b = self.body.as_ref().filter(|b| !b.scheme.is_empty())?;
+        (0..3u8).find(|&a| b.up[a as usize] > 0.99)
+    }
+
     /// The way the named body faces (unit), when it stands along `up`.
     pub fn facing(&self, up: [Real; 3]) -> Option<[Real; 3]> {
         let dot = |a: [Real; 3], b: [Real; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];

@@ -470,7 +470,8 @@ pub struct WriterArgs {
     pub demo_degrees: f64,
     /// The mesh's up axis: COLLADA records it as <up_axis> (the data is never rotated),
     /// glTF turns the model so that it is +y [default: the axis the mesh file declared
-    /// (glTF, COLLADA, FBX), else y].
+    /// (glTF, COLLADA, FBX), else the one skeletonize found the named body standing along
+    /// (+x, +y or +z), else y].
     #[arg(long, value_enum, value_name = "AXIS")]
     pub up_axis: Option<Axis>,
     /// Metres per unit of the mesh's coordinates: COLLADA records it as <unit>, glTF

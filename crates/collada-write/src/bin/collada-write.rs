@@ -130,7 +130,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         (None, Err(_)) => collada_write::DEFAULT_CREATED.to_string(),
     };
     let rig: Rig = stage_cli::read_frame(path)?;
-    let declared = Options::for_mesh(&rig.skeleton.contracted.graph.source);
+    let declared = Options::for_rig(&rig);
     let w = &cli.writer;
     let unit_meter = w.unit_meter.unwrap_or(declared.unit_meter);
     let options = Options {
@@ -159,6 +159,25 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 .and_then(|()| lock.flush())
                 .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
         }
+    }
+    // Names that could not go into the document as they are.
+    let joints = &rig.skeleton.joints;
+    let ids = joints.iter().filter(|j| collada_write::sanitize(&j.name) != j.name).count();
+    let changed: Vec<(&str, String)> = joints
+        .iter()
+        .map(|j| (j.name.as_str(), collada_write::display_name(&j.name, "joint")))
+        .filter(|(a, b)| a != b)
+        .collect();
+    if let Some((from, to)) = changed.first() {
+        log.info(format_args!(
+            "{} joint names changed to be printable tokens (first: {from:?} -> {to:?})",
+            changed.len()
+        ));
+    }
+    if ids > 0 {
+        log.info(format_args!(
+            "{ids} joint names are not XML ids: kept as node names, their ids and sids sanitised"
+        ));
     }
     log.done(format_args!(
         "COLLADA {} from {shown}: {} positions, {} triangles, {} joints{}",

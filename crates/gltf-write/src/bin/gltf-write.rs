@@ -78,8 +78,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
     let format = cli.format.unwrap_or(if by_name { Format::Gltf } else { Format::Glb });
     let rig: Rig = stage_cli::read_frame(path)?;
-    let src = &rig.skeleton.contracted.graph.source;
-    let declared = Options::for_mesh(src);
+    let declared = Options::for_rig(&rig);
     let w = &cli.writer;
     let options = Options {
         demo: w.demo_animation.map(stage_cli::DemoClip::demo),

@@ -5,13 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use crate::{build_release, existing_stages, root, run_ok, USAGE_ERROR};
+use crate::{build_release, existing_stages, root, run_ok};
 
-pub fn run(args: &[String]) -> Result<(), String> {
-    let quick = args.iter().any(|a| a == "--quick");
-    if let Some(a) = args.iter().find(|a| *a != "--quick") {
-        return Err(format!("{USAGE_ERROR}unknown option `{a}`"));
-    }
+pub fn run(quick: bool) -> Result<(), String> {
     if !quick {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         run_ok(

@@ -4,12 +4,9 @@
 
 use std::process::Command;
 
-use crate::{build_release, root, run_ok, USAGE_ERROR};
+use crate::{build_release, root, run_ok};
 
-pub fn run(args: &[String]) -> Result<(), String> {
-    if let Some(a) = args.first() {
-        return Err(format!("{USAGE_ERROR}unexpected argument `{a}`"));
-    }
+pub fn run() -> Result<(), String> {
     let bin = build_release(&[
         "mesh-graph",
         "contract",

@@ -1,7 +1,8 @@
-//! `cargo xtask`: meshrig's developer tasks, one module per task (std + serde_json).
+//! `cargo xtask`: meshrig's developer tasks, one module per task (clap, serde_json).
 //!
-//! - `cargo xtask pipeline [MESH] [-o OUT] [--keep DIR]`: build the stage binaries
-//!   (release) and run them as a pipeline on MESH (default: the bundled cat).
+//! - `cargo xtask pipeline [MESH]... [-o OUT] [--keep DIR] [-j N]`: build the stage
+//!   binaries (release) and run them as a pipeline on MESH (default: the bundled cat), or
+//!   on many meshes in parallel processes with a summary and a contact sheet.
 //! - `cargo xtask bench [--quick]`: criterion benches, then a size-series table of each
 //!   stage binary's wall time and peak memory.
 //! - `cargo xtask golden`: regenerate the golden outputs the tests compare against.
@@ -15,64 +16,73 @@ mod score;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+use clap::{CommandFactory, Parser, Subcommand};
+
 /// The pipeline's stages in order; a stage runs once its crate exists.
 pub const STAGES: [&str; 5] =
     ["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"];
 
-const USAGE: &str = "usage: cargo xtask <task>
+/// meshrig's developer tasks: rig meshes with the stage binaries (one or a batch), benches,
+/// golden outputs, scores against the dev rigs' ground truth.
+#[derive(Debug, Parser)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask")]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
 
-tasks:
-  pipeline [MESH] [-o OUT] [--keep DIR]   rig MESH (default: fixtures/cat_lowres.obj)
-                                          into OUT (default: out/<mesh>.dae; a .glb or
-                                          .gltf OUT is written by gltf-write); --keep
-                                          keeps every frame and a picture of each
-    [--joints N] [--skeleton-kind auto|biped|quadruped|none] [--names mixamo|unity|blender]
-    [--skeleton FILE] [--method heat|geodesic] [--heat-strength C] [--distance-to joints|bones]
-    [--demo-animation [bend|walk]] [--collada-version 1.5.0|1.4.1] [--up-axis x|y|z]
-                                          passed on to the stage they belong to
-  bench [--quick]                         criterion benches (skipped with --quick),
-                                          then a size-series table of the stage binaries
-  golden                                  regenerate the golden outputs the tests compare
-  score [--only skin|full|default|nogt] [--method heat|geodesic]... [--skeletonize ARG]...
-        [SKINWEIGHTS OPTIONS...]
-                                          rig the dev rigs and score them with
-                                          ../shared/tools/score_rig.py (markdown tables)
-";
-
-/// Prefix of a task's error that is about its arguments (exit 2, not 1).
-pub const USAGE_ERROR: &str = "usage: ";
+#[derive(Debug, Subcommand)]
+enum Task {
+    /// Build the stage binaries (release) and rig MESH, or a batch of meshes.
+    Pipeline(Box<pipeline::Args>),
+    /// Criterion benches, then a size-series table of the stage binaries' time and memory.
+    Bench {
+        /// Skip the criterion benches (the size series only).
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Regenerate the golden outputs the tests compare byte for byte.
+    Golden,
+    /// Rig the dev rigs and score them with ../shared/tools/score_rig.py (markdown tables):
+    /// [--only skin|full|default|nogt] [--method heat|geodesic]... [--skeletonize ARG]...
+    /// and any skinweights option.
+    Score {
+        /// --only TABLE, --method M, --skeletonize ARG, and skinweights options.
+        #[arg(allow_hyphen_values = true, trailing_var_arg = true, value_name = "OPTIONS")]
+        args: Vec<String>,
+    },
+}
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    // `cargo xtask TASK --help`: the usage of every task (score forwards its other
-    // options to skinweights, but not this one).
-    if args.len() > 1 && args[1..].iter().any(|a| a == "-h" || a == "--help") {
-        print!("{USAGE}");
+    let args: Vec<String> = std::env::args().collect();
+    // `score` forwards unknown options: its --help is answered here.
+    if args.get(1).map(String::as_str) == Some("score")
+        && args[2..].iter().any(|a| a == "-h" || a == "--help")
+    {
+        let mut cmd = Cli::command();
+        let score = cmd.find_subcommand_mut("score").expect("score is a task");
+        let _ = score.print_long_help();
         return ExitCode::SUCCESS;
     }
-    let result = match args.first().map(String::as_str) {
-        Some("pipeline") => pipeline::run(&args[1..]),
-        Some("bench") => bench::run(&args[1..]),
-        Some("golden") => golden::run(&args[1..]),
-        Some("score") => score::run(&args[1..]),
-        Some("-h" | "--help" | "help") => {
-            print!("{USAGE}");
-            return ExitCode::SUCCESS;
+    let cli = match Cli::try_parse_from(&args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
         }
-        Some(other) => {
-            eprint!("xtask: unknown task `{other}`\n\n{USAGE}");
-            return ExitCode::from(2);
-        }
-        None => {
-            eprint!("{USAGE}");
-            return ExitCode::from(2);
-        }
+    };
+    let result = match cli.task {
+        Task::Pipeline(a) => pipeline::run(*a),
+        Task::Bench { quick } => bench::run(quick),
+        Task::Golden => golden::run(),
+        Task::Score { args } => score::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => match e.strip_prefix(USAGE_ERROR) {
             Some(usage) => {
-                eprint!("xtask: error: {usage}\n\n{USAGE}");
+                eprintln!("xtask: error: {usage}\n\nFor more information, try '--help'.");
                 ExitCode::from(2)
             }
             None => {
@@ -82,6 +92,9 @@ fn main() -> ExitCode {
         },
     }
 }
+
+/// Prefix of a task's error that is about its arguments (exit 2, not 1).
+pub const USAGE_ERROR: &str = "usage: ";
 
 /// The workspace root (the parent of this crate).
 pub fn root() -> PathBuf {
@@ -103,11 +116,16 @@ pub fn run_ok(cmd: &mut Command, what: &str) -> Result<(), String> {
     }
 }
 
-/// Builds the given binaries in release mode; returns the directory holding them.
+/// Builds the given binaries in release mode (cargo's progress on stderr); returns the
+/// directory holding them. With `MESHRIG_BIN_DIR` set, nothing is built and that directory
+/// is used (tests, or binaries installed elsewhere).
 pub fn build_release(packages: &[&str]) -> Result<PathBuf, String> {
+    if let Some(dir) = std::env::var_os("MESHRIG_BIN_DIR") {
+        return Ok(PathBuf::from(dir));
+    }
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(root()).args(["build", "--release", "--quiet"]);
+    cmd.current_dir(root()).args(["build", "--release"]);
     for p in packages {
         cmd.args(["-p", p]);
     }

@@ -55,13 +55,8 @@ impl Options {
     /// COLLADA, FBX) or, where it declared no up axis, the one `skeletonize` found the
     /// named body standing along (a z-up OBJ horse).
     pub fn for_rig(rig: &Rig) -> Options {
-        let mut options = Options::for_mesh(&rig.skeleton.contracted.graph.source);
-        if rig.skeleton.contracted.graph.source.up_axis.is_none() {
-            if let Some(up) = rig.skeleton.report.body_up_axis().and_then(UpAxis::from_index) {
-                options.up_axis = up;
-            }
-        }
-        options
+        let up_axis = rig.up_axis().and_then(UpAxis::from_index).unwrap_or(UpAxis::Y);
+        Options { up_axis, ..Options::for_mesh(&rig.skeleton.contracted.graph.source) }
     }
 
     /// The defaults, with the up axis and unit the mesh file declared (glTF, COLLADA).

@@ -532,6 +532,13 @@ pub struct Rig {
 }
 
 impl Rig {
+    /// The rig's up axis (0 = x, 1 = y, 2 = z): what the mesh file declared, else the axis
+    /// the named body stands along ([`SkeletonReport::body_up_axis`]).
+    pub fn up_axis(&self) -> Option<u8> {
+        let source = &self.skeleton.contracted.graph.source;
+        source.up_axis.or_else(|| self.skeleton.report.body_up_axis())
+    }
+
     /// The influences of welded vertex `i`, strongest first.
     pub fn influences_of(&self, i: usize) -> &[Influence] {
         &self.influences[self.offsets[i] as usize..self.offsets[i + 1] as usize]

@@ -100,7 +100,12 @@ pub enum Error {
 #[derive(Debug, Clone, Copy)]
 pub struct Progress<'a> {
     pub stats: &'a IterationStats,
+    /// Since the stage started (set-up included).
     pub elapsed: Duration,
+    /// The work before the first iteration: medial points (shrinking balls), the
+    /// Laplacian's pattern, the symbolic analysis.
+    pub setup: Duration,
+    /// This iteration's numeric factorisation.
     pub factorisation: Duration,
 }
 
@@ -241,6 +246,7 @@ fn contract_graph(
     let mut kept = Vec::new();
     let mut stop = StopReason::MaxIterations;
 
+    let setup = start.elapsed();
     for it in 0..params.max_iterations {
         let uniform_rows = sys.fill_laplacian(&v, tris, area_eps);
         // W_M,i = μ·W_L·max(1, r_i / r̃⁰): where L grows strong (collapsed, needle-like
@@ -303,7 +309,7 @@ fn contract_graph(
             kept.push(v.clone());
         }
         stats.push(s);
-        progress(Progress { stats: &s, elapsed: start.elapsed(), factorisation });
+        progress(Progress { stats: &s, elapsed: start.elapsed(), setup, factorisation });
         let ratio = if by_volume { s.volume_ratio } else { s.area_ratio };
         if ratio < params.target_ratio {
             stop = StopReason::Converged;

@@ -56,9 +56,11 @@ struct Cli {
     /// Image width and height in pixels for --png.
     #[arg(long, value_name = "PIXELS", default_value_t = 1024, value_parser = clap::value_parser!(u32).range(64..=8192), requires = "png")]
     size: u32,
-    /// The model's up axis for --png [y, z].
-    #[arg(long, value_name = "AXIS", default_value = "y", value_parser = parse_up, requires = "png")]
-    up: rig_render::Up,
+    /// The model's up axis for --png, y or z (`--up` is the old spelling) [default: the
+    /// axis the mesh file declared, else the one skeletonize found the body standing
+    /// along, else y].
+    #[arg(long = "up-axis", visible_alias = "up", value_name = "AXIS", value_parser = parse_up, requires = "png")]
+    up: Option<rig_render::Up>,
 }
 
 fn parse_view(s: &str) -> Result<rig_render::View, String> {
@@ -432,6 +434,15 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
             ))
         }
     };
+    let body_up = match frame {
+        Frame::Skeleton(k) => k.report.body_up_axis(),
+        Frame::Rig(r) => r.skeleton.report.body_up_axis(),
+        _ => None,
+    };
+    let up = cli.up.unwrap_or(match g.source.up_axis.or(body_up) {
+        Some(2) => rig_render::Up::Z,
+        _ => rig_render::Up::Y,
+    });
     let w = &g.welded;
     let mut bbox = rig_geom::Aabb::of_points(&w.positions);
     let line = (cli.size as f32 / 512.0).max(1.0);
@@ -448,8 +459,7 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
         Frame::Rig(r) => {
             let joint = cli.joint.as_deref().map(|n| rig::joint_index(r, n)).transpose()?;
             region_colors = rig::vertex_colors(r, joint);
-            let toward =
-                rig_render::camera_toward(cli.view.unwrap_or(rig_render::View::Front), cli.up);
+            let toward = rig_render::camera_toward(cli.view.unwrap_or(rig_render::View::Front), up);
             // Posed: the skinned positions; otherwise the welded mesh itself (no copy).
             (posed_verts, joint_pos) = match cli.pose {
                 Some(deg) => {
@@ -567,8 +577,8 @@ fn render_png(frame: &Frame, cli: &Cli) -> Result<Vec<u8>, CliError> {
         ],
     };
     let img = match cli.view {
-        Some(v) => rig_render::render(&layers, &bbox, v, cli.up, cli.size, cli.size),
-        None => rig_render::contact_sheet(&layers, &bbox, cli.up, cli.size),
+        Some(v) => rig_render::render(&layers, &bbox, v, up, cli.size, cli.size),
+        None => rig_render::contact_sheet(&layers, &bbox, up, cli.size),
     };
     Ok(img.to_png())
 }

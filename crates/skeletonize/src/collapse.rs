@@ -166,8 +166,14 @@ impl Complex {
         w_shape * shape + w_sampling * dist(pi, pj) * spread
     }
 
-    /// Collapses until no face is left; returns the curve skeleton.
-    pub(crate) fn run(mut self, w_shape: Real, w_sampling: Real) -> Curve {
+    /// Collapses until no face is left; returns the curve skeleton. `progress` hears the
+    /// fraction of faces gone, every hundredth.
+    pub(crate) fn run(
+        mut self,
+        w_shape: Real,
+        w_sampling: Real,
+        progress: &mut dyn FnMut(f64),
+    ) -> Curve {
         type Entry = Reverse<(u64, u32, u32, u32, u32)>;
         let mut heap: QuadHeap<Entry> = QuadHeap::default();
         let push = |c: &Complex, heap: &mut QuadHeap<Entry>, i: u32, j: u32| {
@@ -189,7 +195,14 @@ impl Complex {
             }
         }
         let mut collapses = 0;
+        let total = self.live_faces.max(1);
+        let step = (total / 100).max(1);
+        let mut next = total.saturating_sub(step);
         while self.live_faces > 0 {
+            if self.live_faces <= next {
+                progress(1.0 - self.live_faces as f64 / total as f64);
+                next = self.live_faces.saturating_sub(step);
+            }
             let Some(Reverse((_, i, j, vi, vj))) = heap.pop() else {
                 // Every face still has edges: requeue them (only after stale drops).
                 let mut any = false;
@@ -410,7 +423,7 @@ mod tests {
         let pos = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let members = (0..4).map(|i| vec![i]).collect();
         let faces = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
-        let curve = Complex::new(pos, members, &[], &faces).run(1.0, 0.1);
+        let curve = Complex::new(pos, members, &[], &faces).run(1.0, 0.1, &mut |_| {});
         let mut all: Vec<u32> = curve.members.iter().flatten().copied().collect();
         all.sort();
         assert_eq!(all, vec![0, 1, 2, 3]);

@@ -181,6 +181,16 @@ pub fn check_options(options: &Options) -> Result<(), Error> {
 }
 
 pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error> {
+    run_with_progress(contracted, options, &mut |_, _| {})
+}
+
+/// Runs stage 3, telling `progress` how far the long phases are: (`"collapsing"`, the
+/// fraction of the contracted mesh's faces collapsed).
+pub fn run_with_progress(
+    contracted: Contracted,
+    options: &Options,
+    progress: &mut dyn FnMut(&'static str, f64),
+) -> Result<Skeleton, Error> {
     let up_axis = options
         .up_axis
         .unwrap_or_else(|| contracted.graph.source.up_axis.map_or(1, usize::from))
@@ -215,8 +225,11 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
     };
 
     // 2. Collapse to a curve.
-    let curve = collapse::Complex::new(pos, members, &edges, &faces)
-        .run(options.w_shape, options.w_sampling);
+    let curve = collapse::Complex::new(pos, members, &edges, &faces).run(
+        options.w_shape,
+        options.w_sampling,
+        &mut |f| progress("collapsing", f),
+    );
     let m = curve.members.len();
 
     // 3. Embedding on the original surface; 4. region volumes.

@@ -359,6 +359,73 @@ impl Log {
     }
 }
 
+impl Log {
+    /// A progress meter for one long phase (see [`Meter`]).
+    pub fn meter(&self, label: impl Into<String>) -> Meter<'_> {
+        use std::io::IsTerminal;
+        Meter {
+            log: self,
+            label: label.into(),
+            start: Instant::now(),
+            tty: std::io::stderr().is_terminal(),
+            last: None,
+            decile: 0,
+            shown: false,
+        }
+    }
+}
+
+/// Progress of one long phase on stderr, quiet for the first second (short phases print
+/// nothing): then, on a terminal, one line rewritten in place (`skeletonize: collapsing
+/// 42 % (3.1 s)`) at most ten times a second; otherwise a plain line at every tenth.
+#[derive(Debug)]
+pub struct Meter<'a> {
+    log: &'a Log,
+    label: String,
+    start: Instant,
+    tty: bool,
+    last: Option<Instant>,
+    decile: u32,
+    shown: bool,
+}
+
+impl Meter<'_> {
+    /// The phase is `fraction` (0 to 1) done.
+    pub fn set(&mut self, fraction: f64) {
+        if self.log.quiet {
+            return;
+        }
+        let secs = self.start.elapsed().as_secs_f64();
+        if secs < 1.0 {
+            return;
+        }
+        let pct = (100.0 * fraction).clamp(0.0, 100.0);
+        if self.tty {
+            if self.last.is_some_and(|t| t.elapsed().as_secs_f64() < 0.1) {
+                return;
+            }
+            self.last = Some(Instant::now());
+            eprint!("\r{}: {} {pct:3.0} % ({secs:.1} s)\x1b[K", self.log.tool, self.label);
+            self.shown = true;
+        } else {
+            let decile = (pct / 10.0) as u32;
+            if decile > self.decile && decile < 10 {
+                self.decile = decile;
+                eprintln!("{}: {} {pct:.0} % ({secs:.1} s)", self.log.tool, self.label);
+            }
+        }
+    }
+}
+
+impl Drop for Meter<'_> {
+    fn drop(&mut self) {
+        if self.shown {
+            // The meter's line gives way to the next message.
+            eprint!("\r\x1b[K");
+        }
+    }
+}
+
 /// Peak resident set size of this process in MiB (Linux `VmHWM`), if known.
 pub fn peak_rss_mib() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;

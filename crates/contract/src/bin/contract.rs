@@ -88,11 +88,21 @@ fn run(cli: Cli) -> Result<(), CliError> {
             cli.proxy_vertices
         ));
     }
-    let by_volume = graph.report.repaired.boundary_edges == 0;
+    // The proxy's volume is not tracked (its column would read 1.00 every iteration).
+    let on_proxy = cli.proxy_above > 0 && n > cli.proxy_above;
+    let by_volume = graph.report.repaired.boundary_edges == 0 && !on_proxy;
+    let mut said_setup = false;
     let out = contract::run_with_progress(graph, &options, &mut |p| {
+        if !said_setup {
+            said_setup = true;
+            log.info(format_args!(
+                "set-up (medial points, Laplacian pattern, symbolic analysis): {:.2} s",
+                p.setup.as_secs_f64()
+            ));
+        }
         let s = p.stats;
         log.info(format_args!(
-            "iteration {:>2}: W_L {:>8.2}, mean W_H {:>7.2}, {}area {:.2e}, |LV| {:.2e}, step {:.2e}{} ({:.2} s, factorisation {:.2} s)",
+            "iteration {:>2}: W_L {:>8.2}, mean W_H {:>7.2}, {}area {:.2e}, |LV| {:.2e}, step {:.2e}{} (at {:.2} s since start; factorisation {:.2} s)",
             s.iteration,
             s.w_l,
             s.mean_w_h,

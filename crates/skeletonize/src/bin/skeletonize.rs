@@ -169,7 +169,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
     };
     skeletonize::check_options(&options).map_err(|e| CliError::usage(&e))?;
     let contracted: Contracted = stage_cli::read_frame(path)?;
-    let s = skeletonize::run(contracted, &options).map_err(|e| CliError::about(&shown, &e))?;
+    let mut meter = log.meter("collapsing the contracted mesh");
+    let s = skeletonize::run_with_progress(contracted, &options, &mut |_, f| meter.set(f))
+        .map_err(|e| CliError::about(&shown, &e))?;
+    drop(meter);
     let r = &s.report;
     log.info(format_args!(
         "{} short-edge merges, {} half-edge collapses, curve skeleton of {} nodes ({} merged away, {} moved inside the surface, {} added at separate tips), {} loop edges cut, {} joints added in the trunk, {} at limb sockets",

@@ -120,6 +120,9 @@ pub struct Options {
     /// Metres per unit of the user's coordinates.
     pub unit_meter: Real,
     pub up_axis: UpAxis,
+    /// Where the writer reports how far it is (sections of the document written), for a
+    /// caller watching from another thread.
+    pub progress: Option<std::sync::Arc<rig_ir::Progress>>,
 }
 
 impl Default for Options {
@@ -132,6 +135,7 @@ impl Default for Options {
             unit_name: "meter".to_string(),
             unit_meter: 1.0,
             up_axis: UpAxis::Y,
+            progress: None,
         }
     }
 }
@@ -343,6 +347,17 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     let skin_id = ids.take(&format!("{base}-skin"));
     let symbol = "material0";
 
+    // Progress: the five big sections (positions and normals, triangles, joints, weights,
+    // the scene), then done.
+    let progress = options.progress.as_deref();
+    if let Some(p) = progress {
+        p.start(6);
+    }
+    let step = || {
+        if let Some(p) = progress {
+            p.add(1);
+        }
+    };
     let flat = |p: &[[Real; 3]]| -> Vec<Real> { p.iter().flatten().copied().collect() };
     let positions = flat(&src.positions);
     finite("position", &positions)?;
@@ -425,6 +440,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.close()?;
 
     // geometry
+    step();
     w.open("library_geometries", &[])?;
     w.open("geometry", &[("id", &mesh_id), ("name", &base)])?;
     w.open("mesh", &[])?;
@@ -458,6 +474,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.open("vertices", &[("id", &vtx_id)])?;
     w.leaf("input", &[("semantic", "POSITION"), ("source", &format!("#{pos_id}"))], "")?;
     w.close()?;
+    step();
     w.open("triangles", &[("material", symbol), ("count", &src.triangles.len().to_string())])?;
     let mut offset = 0;
     w.leaf(
@@ -513,6 +530,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.close()?; // library_geometries
 
     // skin controller
+    step();
     w.open("library_controllers", &[])?;
     w.open("controller", &[("id", &skin_id), ("name", &skin_id)])?;
     w.open("skin", &[("source", &format!("#{mesh_id}"))])?;
@@ -556,6 +574,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     w.leaf("input", &[("semantic", "JOINT"), ("source", &format!("#{jn_id}"))], "")?;
     w.leaf("input", &[("semantic", "INV_BIND_MATRIX"), ("source", &format!("#{ibm_id}"))], "")?;
     w.close()?;
+    step();
     w.open("vertex_weights", &[("count", &of_source.len().to_string())])?;
     w.leaf(
         "input",
@@ -637,6 +656,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
     }
 
     // scene: armature → joint tree; the mesh node beside it
+    step();
     w.open("library_visual_scenes", &[])?;
     w.open("visual_scene", &[("id", &scene), ("name", &scene)])?;
     w.open("node", &[("id", &armature), ("name", &armature), ("type", "NODE")])?;

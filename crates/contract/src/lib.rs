@@ -109,6 +109,15 @@ pub struct Progress<'a> {
     pub factorisation: Duration,
 }
 
+/// What [`run_reporting`] tells its callback.
+#[derive(Debug, Clone, Copy)]
+pub enum Event<'a> {
+    /// The fraction of vertices whose medial point (shrinking ball) is found.
+    MedialPoints(f64),
+    /// An accepted iteration.
+    Iteration(Progress<'a>),
+}
+
 /// Runs stage 2 without progress reports.
 pub fn run(graph: MeshGraph, options: &Options) -> Result<Contracted, Error> {
     run_with_progress(graph, options, &mut |_| {})
@@ -119,6 +128,20 @@ pub fn run_with_progress(
     graph: MeshGraph,
     options: &Options,
     progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Contracted, Error> {
+    run_reporting(graph, options, &mut |e| {
+        if let Event::Iteration(p) = e {
+            progress(p);
+        }
+    })
+}
+
+/// Runs stage 2, telling `events` how the medial points come along and after every
+/// accepted iteration.
+pub fn run_reporting(
+    graph: MeshGraph,
+    options: &Options,
+    progress: &mut dyn FnMut(Event<'_>),
 ) -> Result<Contracted, Error> {
     check_options(options)?;
     let n = graph.welded.positions.len();
@@ -181,7 +204,7 @@ fn contract_graph(
     graph: &MeshGraph,
     options: &Options,
     closed: bool,
-    progress: &mut dyn FnMut(Progress<'_>),
+    progress: &mut dyn FnMut(Event<'_>),
 ) -> Result<Core, Error> {
     let start = Instant::now();
     let tris = &graph.welded.triangles;
@@ -219,13 +242,15 @@ fn contract_graph(
     let medial = if params.medial_weight > 0.0 {
         // Normals point outward for a positively oriented closed mesh.
         let sign = if signed_vol0 < 0.0 { -1.0 } else { 1.0 };
-        let mut m = medial::medial_points(&v0, tris, sign);
+        let mut m =
+            medial::medial_points(&v0, tris, sign, &mut |f| progress(Event::MedialPoints(f)));
         if closed {
             // A medial point outside a closed surface comes from a bad normal (folds,
             // non-manifold spots): such a vertex gets no medial target.
             let tester = rig_geom::InsideTester::new(&v0, tris);
-            for (mi, &p) in m.iter_mut().zip(&v0) {
-                if !tester.contains(*mi) {
+            let outside = medial::per_vertex(m.len(), &|i| !tester.contains(m[i]), &mut |_| {});
+            for ((mi, &p), out) in m.iter_mut().zip(&v0).zip(outside) {
+                if out {
                     *mi = p;
                 }
             }
@@ -309,7 +334,12 @@ fn contract_graph(
             kept.push(v.clone());
         }
         stats.push(s);
-        progress(Progress { stats: &s, elapsed: start.elapsed(), setup, factorisation });
+        progress(Event::Iteration(Progress {
+            stats: &s,
+            elapsed: start.elapsed(),
+            setup,
+            factorisation,
+        }));
         let ratio = if by_volume { s.volume_ratio } else { s.area_ratio };
         if ratio < params.target_ratio {
             stop = StopReason::Converged;

@@ -16,47 +16,90 @@ const SEPARATION_COS: Real = 0.9659258262890683;
 
 /// The medial point of every vertex (normalised units); the vertex itself where the
 /// normal is undefined. `sign` flips normals (for inward-oriented meshes).
-pub(crate) fn medial_points(v: &[Vec3], tris: &[[u32; 3]], sign: Real) -> Vec<Vec3> {
+/// `progress` hears the fraction of vertices done.
+pub(crate) fn medial_points(
+    v: &[Vec3],
+    tris: &[[u32; 3]],
+    sign: Real,
+    progress: &mut dyn FnMut(f64),
+) -> Vec<Vec3> {
     let normals = rig_geom::vertex_normals(v, tris);
     let tree = KdTree::new(v);
     // No medial ball is larger than the bounding box.
     let r0 = rig_geom::Aabb::of_points(v).diagonal();
-    v.iter()
-        .zip(&normals)
-        .enumerate()
-        .map(|(i, (&p, &n0))| {
-            let n = [n0[0] * sign, n0[1] * sign, n0[2] * sign];
-            if norm(n) == 0.0 {
-                return p;
+    let ball = |i: usize| -> Vec3 {
+        let (p, n0) = (v[i], normals[i]);
+        let n = [n0[0] * sign, n0[1] * sign, n0[2] * sign];
+        if norm(n) == 0.0 {
+            return p;
+        }
+        let mut r = r0;
+        for _ in 0..40 {
+            let c = [p[0] - r * n[0], p[1] - r * n[1], p[2] - r * n[2]];
+            let Some((q, d2)) = tree.nearest_filtered(c, |j| j as usize != i) else { break };
+            let qp = sub(p, v[q as usize]);
+            if d2 >= r * r * (1.0 - 1e-9) {
+                break;
             }
-            let mut r = r0;
-            for _ in 0..40 {
-                let c = [p[0] - r * n[0], p[1] - r * n[1], p[2] - r * n[2]];
-                let Some((q, d2)) = tree.nearest_filtered(c, |j| j as usize != i) else { break };
-                let qp = sub(p, v[q as usize]);
-                if d2 >= r * r * (1.0 - 1e-9) {
-                    break;
-                }
-                let denom = 2.0 * dot(n, qp);
-                if !(denom > 0.0) {
-                    break;
-                }
-                let nr = dot(qp, qp) / denom;
-                if !(nr.is_finite() && nr > 0.0) || nr >= r {
-                    break;
-                }
-                // Denoising (Ma et al.): a ball pinned by a point seen from its centre at a
-                // small angle from p is a sampling artefact, not a medial ball.
-                let c_new = [p[0] - nr * n[0], p[1] - nr * n[1], p[2] - nr * n[2]];
-                let (a, b) = (sub(p, c_new), sub(v[q as usize], c_new));
-                if dot(a, b) > SEPARATION_COS * norm(a) * norm(b) {
-                    break;
-                }
-                r = nr;
+            let denom = 2.0 * dot(n, qp);
+            if !(denom > 0.0) {
+                break;
             }
-            [p[0] - r * n[0], p[1] - r * n[1], p[2] - r * n[2]]
-        })
-        .collect()
+            let nr = dot(qp, qp) / denom;
+            if !(nr.is_finite() && nr > 0.0) || nr >= r {
+                break;
+            }
+            // Denoising (Ma et al.): a ball pinned by a point seen from its centre at a
+            // small angle from p is a sampling artefact, not a medial ball.
+            let c_new = [p[0] - nr * n[0], p[1] - nr * n[1], p[2] - nr * n[2]];
+            let (a, b) = (sub(p, c_new), sub(v[q as usize], c_new));
+            if dot(a, b) > SEPARATION_COS * norm(a) * norm(b) {
+                break;
+            }
+            r = nr;
+        }
+        [p[0] - r * n[0], p[1] - r * n[1], p[2] - r * n[2]]
+    };
+    per_vertex(v.len(), &ball, progress)
+}
+
+/// `f(i)` for every `i < n`, over the cores in contiguous blocks (the same result for any
+/// thread count: each value depends on its index only); for 20,000 or more, `progress`
+/// hears the fraction done about every 20 ms, on this thread.
+pub(crate) fn per_vertex<T: Send>(
+    n: usize,
+    f: &(dyn Fn(usize) -> T + Sync),
+    progress: &mut dyn FnMut(f64),
+) -> Vec<T> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).min(n / 2048 + 1);
+    let block = n.div_ceil(threads.max(1)).max(1);
+    let done = AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        let parts: Vec<_> = (0..threads)
+            .map(|t| {
+                let range = (t * block).min(n)..((t + 1) * block).min(n);
+                let done = &done;
+                scope.spawn(move || {
+                    let mut out = Vec::with_capacity(range.len());
+                    for i in range {
+                        out.push(f(i));
+                        if i % 256 == 255 {
+                            done.fetch_add(256, Ordering::Relaxed);
+                        }
+                    }
+                    out
+                })
+            })
+            .collect();
+        // Small inputs finish well under a second: no polling (and no latency from it).
+        while n >= 20_000 && parts.iter().any(|h| !h.is_finished()) {
+            progress(done.load(Ordering::Relaxed) as f64 / n as f64);
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        progress(1.0);
+        parts.into_iter().flat_map(|h| h.join().expect("a per-vertex worker panicked")).collect()
+    })
 }
 
 #[cfg(test)]
@@ -96,7 +139,7 @@ mod tests {
     fn sphere_medial_points_approach_the_centre() {
         let error = |rings, segs| {
             let (v, t) = sphere(rings, segs);
-            let m = medial_points(&v, &t, 1.0);
+            let m = medial_points(&v, &t, 1.0, &mut |_| {});
             let max = m.iter().map(|p| norm(*p)).fold(0.0, f64::max);
             let mean = m.iter().map(|p| norm(*p)).sum::<f64>() / m.len() as f64;
             (mean, max)
@@ -114,7 +157,7 @@ mod tests {
         for p in &mut v {
             p[2] *= 0.3;
         }
-        let m = medial_points(&v, &t, 1.0);
+        let m = medial_points(&v, &t, 1.0, &mut |_| {});
         let tester = rig_geom::InsideTester::new(&v, &t);
         let inside = m.iter().filter(|p| tester.contains(**p)).count();
         assert!(inside as f64 >= 0.95 * m.len() as f64, "{inside} of {}", m.len());

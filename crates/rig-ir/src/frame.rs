@@ -248,7 +248,10 @@ pub fn encode_unvalidated<T: Payload>(value: &T) -> Result<Vec<u8>, FrameError> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{EdgeKind, GraphEdge, GraphReport, Normalization, WeldedMesh};
+    use crate::{
+        BodyKind, BodyReport, ContractParams, EdgeKind, GraphEdge, GraphReport, Joint,
+        Normalization, SkeletonReport, StopReason, WeldedMesh,
+    };
 
     fn tetra_source() -> SourceMesh {
         SourceMesh {
@@ -279,6 +282,78 @@ mod tests {
             edges,
             removed_edges: vec![],
             report: GraphReport::default(),
+        }
+    }
+
+    /// A skeleton frame whose body report claims a 7 GB naming-scheme string is refused
+    /// ("ends early") before anything of that size is allocated (found by the frame
+    /// fuzzer: the string was decoded without the bound the other strings have).
+    #[test]
+    fn a_huge_scheme_length_in_the_body_report_is_refused() {
+        let g = tetra_graph();
+        let contracted = Contracted {
+            positions: g.welded.positions.clone(),
+            graph: g,
+            params: ContractParams {
+                w_l0: 1.0,
+                w_h0: 1.0,
+                s_l: 2.0,
+                max_w_l: 2048.0,
+                max_w_h: 10000.0,
+                target_ratio: 0.01,
+                max_iterations: 1,
+                medial_weight: 0.0,
+                min_step: 0.0,
+                proxy_vertices: 0,
+                by_volume: true,
+            },
+            iterations: vec![],
+            stop: StopReason::Converged,
+            kept_iterations: vec![],
+            proxy: None,
+        };
+        let marker = "SCHEMEMARKER";
+        let skeleton = Skeleton {
+            contracted,
+            joints: vec![Joint {
+                name: "root".into(),
+                position: [0.2, 0.2, 0.2],
+                parent: None,
+                vertices: vec![0, 1, 2, 3],
+                volume: 0.0,
+            }],
+            joint_of_vertex: vec![0; 4],
+            report: SkeletonReport {
+                body: Some(BodyReport {
+                    kind: BodyKind::Other,
+                    confidence: 0.0,
+                    up: [0.0, 1.0, 0.0],
+                    forward: [0.0, 0.0, 1.0],
+                    scheme: marker.into(),
+                    merged: 0,
+                    added: 0,
+                }),
+                ..Default::default()
+            },
+        };
+        let good = encode_frame(&skeleton).unwrap();
+        assert_eq!(decode_payload::<Skeleton>(&good).unwrap(), skeleton);
+        let at = good.windows(marker.len()).position(|w| w == marker.as_bytes()).unwrap();
+        assert_eq!(good[at - 1] as usize, marker.len(), "a one-byte varint length");
+        let mut bad = good[..at - 1].to_vec();
+        bad.push(0xfd);
+        bad.extend_from_slice(&7_000_000_000u64.to_le_bytes());
+        bad.extend_from_slice(&good[at..]);
+        let vm_peak_kib = || -> Option<u64> {
+            let s = std::fs::read_to_string("/proc/self/status").ok()?;
+            s.lines().find(|l| l.starts_with("VmPeak:"))?.split_whitespace().nth(1)?.parse().ok()
+        };
+        let before = vm_peak_kib();
+        let e = decode_frame(&bad).unwrap_err().to_string();
+        assert!(e.contains("ends early"), "{e}");
+        if let (Some(a), Some(b)) = (before, vm_peak_kib()) {
+            // Unbounded, the 7 GB shows here even where the allocation succeeds lazily.
+            assert!(b - a < 1 << 20, "peak virtual memory grew by {} MiB", (b - a) >> 10);
         }
     }
 

@@ -386,6 +386,7 @@ pub struct BodyReport {
     pub forward: [Real; 3],
     /// The naming scheme used (`mixamo`, `unity`, `blender`), or empty when the joints kept
     /// their generic names.
+    #[serde(deserialize_with = "crate::bounded::string")]
     pub scheme: String,
     /// Joints merged into a neighbour along a chain, and joints added (split off a bone),
     /// to give each named chain its joints.
@@ -542,5 +543,35 @@ impl Rig {
     /// The influences of welded vertex `i`, strongest first.
     pub fn influences_of(&self, i: usize) -> &[Influence] {
         &self.influences[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+}
+
+/// How far a long computation is, shared with a thread that shows it: steps done of all.
+#[derive(Debug, Default)]
+pub struct Progress {
+    done: std::sync::atomic::AtomicU64,
+    total: std::sync::atomic::AtomicU64,
+}
+
+impl Progress {
+    /// 0 to 1 (0 before [`Progress::start`]).
+    pub fn fraction(&self) -> f64 {
+        use std::sync::atomic::Ordering::Relaxed;
+        match self.total.load(Relaxed) {
+            0 => 0.0,
+            total => (self.done.load(Relaxed) as f64 / total as f64).min(1.0),
+        }
+    }
+
+    /// A new computation of `total` steps.
+    pub fn start(&self, total: usize) {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.done.store(0, Relaxed);
+        self.total.store(total as u64, Relaxed);
+    }
+
+    /// `n` more steps done.
+    pub fn add(&self, n: usize) {
+        self.done.fetch_add(n as u64, std::sync::atomic::Ordering::Relaxed);
     }
 }

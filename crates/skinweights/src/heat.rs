@@ -88,6 +88,7 @@ pub(crate) fn solve(
     strength: Real,
     keep: usize,
     threads: usize,
+    progress: Option<&rig_ir::Progress>,
 ) -> Result<(Nearest, HeatReport), HeatError> {
     let n = surface.positions.len();
     let area = vertex_areas(surface.positions, surface.triangles);
@@ -105,6 +106,9 @@ pub(crate) fn solve(
     let work: Vec<usize> = (0..joints).filter(|&j| !sources.of_joint[j].is_empty()).collect();
     let chunks: Vec<&[usize]> = work.chunks(CHUNK).collect();
     let threads = threads.clamp(1, chunks.len().max(1));
+    if let Some(p) = progress {
+        p.start(work.len());
+    }
     let parts: Vec<Nearest> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
@@ -119,6 +123,9 @@ pub(crate) fn solve(
                             }
                         }
                         llt.solve_in_place(x.as_mut());
+                        if let Some(p) = progress {
+                            p.add(cols.len());
+                        }
                         for (q, &j) in cols.iter().enumerate() {
                             let col = x.col(q);
                             for i in 0..n {
@@ -397,7 +404,7 @@ mod tests {
         // Joints at x = 0.05, 0.5, 0.95: joint 0 drives the left half, joint 1 the right.
         let centre = [[0.05, 0.0, 0.0], [0.5, 0.0, 0.0], [0.95, 0.0, 0.0]];
         let bones = Bones::new(&centre, &[vec![1], vec![2], vec![]], &p);
-        let (top, report) = solve(&s, &bones, 3, 1.0, 3, 2).unwrap();
+        let (top, report) = solve(&s, &bones, 3, 1.0, 3, 2, None).unwrap();
         assert_eq!(report.hidden_vertices, 0);
         for i in 0..p.len() {
             let (d, j) = (&top.d[i * 3..i * 3 + 3], &top.j[i * 3..i * 3 + 3]);
@@ -429,11 +436,11 @@ mod tests {
         let s = surface(&p, &t);
         let centre = [[0.1, 0.0, 0.0], [0.9, 0.0, 0.0]];
         let bones = Bones::new(&centre, &[vec![1], vec![]], &p);
-        let (_, report) = solve(&s, &bones, 2, 1.0, 2, 1).unwrap();
+        let (_, report) = solve(&s, &bones, 2, 1.0, 2, 1, None).unwrap();
         assert_eq!(report.hidden_vertices, 0, "a tube sees its own bone");
         let outside = [[0.1, 0.5, 0.0], [0.9, 0.5, 0.0]];
         let bones = Bones::new(&outside, &[vec![1], vec![]], &p);
-        let (_, report) = solve(&s, &bones, 2, 1.0, 2, 1).unwrap();
+        let (_, report) = solve(&s, &bones, 2, 1.0, 2, 1, None).unwrap();
         // The side facing away from the bone is hidden behind the side facing it, and the
         // one component still sees it, so nothing is heated without visibility.
         assert!(report.hidden_vertices > 20, "{report:?}");

@@ -44,6 +44,8 @@ use rig_ir::{
 };
 
 pub use heat::HeatError;
+/// How far the weight solve is: joints (heat columns or geodesic sweeps) done of all.
+pub use rig_ir::Progress;
 pub use skeleton_file::{FileJoint, SkeletonFileError};
 
 /// Options of the `skinweights` stage; see `skinweights --help`.
@@ -66,6 +68,9 @@ pub struct Options {
     pub rigid_pieces: bool,
     /// Worker threads; 0 = all cores.
     pub threads: usize,
+    /// Where the weight solve reports how far it is (joints done of all), for a caller
+    /// watching from another thread.
+    pub progress: Option<std::sync::Arc<Progress>>,
 }
 
 impl Default for Options {
@@ -79,6 +84,7 @@ impl Default for Options {
             heat_strength: 4.0,
             rigid_pieces: true,
             threads: 0,
+            progress: None,
         }
     }
 }
@@ -569,6 +575,10 @@ fn geodesic(
         .collect();
     let work: Vec<usize> = (0..centre.len()).filter(|&k| !seeds[k].is_empty()).collect();
     let threads = threads_for(options).clamp(1, work.len().max(1));
+    let progress = options.progress.as_deref();
+    if let Some(p) = progress {
+        p.start(work.len());
+    }
     let mut parts: Vec<Nearest> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
@@ -583,6 +593,9 @@ fn geodesic(
                             if di.is_finite() {
                                 near.insert(i, di, k as u32);
                             }
+                        }
+                        if let Some(p) = progress {
+                            p.add(1);
                         }
                     }
                     near
@@ -621,8 +634,15 @@ fn heat_weights(
             edges: proxy.edges.clone(),
             joining: non_face_edges(&proxy.edges, &proxy.triangles),
         };
-        let (top, mut report) =
-            heat::solve(&surface, bones, joints, options.heat_strength, kept, threads)?;
+        let (top, mut report) = heat::solve(
+            &surface,
+            bones,
+            joints,
+            options.heat_strength,
+            kept,
+            threads,
+            options.progress.as_deref(),
+        )?;
         report.on_proxy = true;
         return Ok((interpolate(&g.welded.positions, &rest, &top, kept), report));
     }
@@ -632,7 +652,15 @@ fn heat_weights(
         edges: g.edges.iter().map(|e| [e.a, e.b]).collect(),
         joining: g.edges.iter().map(|e| e.kind == EdgeKind::Joining).collect(),
     };
-    Ok(heat::solve(&surface, bones, joints, options.heat_strength, kept, threads)?)
+    Ok(heat::solve(
+        &surface,
+        bones,
+        joints,
+        options.heat_strength,
+        kept,
+        threads,
+        options.progress.as_deref(),
+    )?)
 }
 
 /// Whether some point of some bone is inside the mesh; always true when the mesh does not

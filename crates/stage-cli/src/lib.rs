@@ -375,6 +375,40 @@ impl Log {
     }
 }
 
+impl Log {
+    /// Runs `work` while a helper thread shows `progress` as a [`Meter`] labelled
+    /// `label` (`work` runs on this thread: it need not be `Send`).
+    pub fn watch<T>(
+        &self,
+        label: &str,
+        progress: &rig_ir::Progress,
+        work: impl FnOnce() -> T,
+    ) -> T {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let stop = AtomicBool::new(false);
+        std::thread::scope(|scope| {
+            let helper = scope.spawn(|| {
+                let mut meter = self.meter(label);
+                while !stop.load(Ordering::Relaxed) {
+                    meter.set(progress.fraction());
+                    std::thread::park_timeout(std::time::Duration::from_millis(10));
+                }
+            });
+            // Stops the meter at once however `work` ends (a panic too: the scope waits
+            // for the helper).
+            struct Stop<'a>(&'a AtomicBool, std::thread::Thread);
+            impl Drop for Stop<'_> {
+                fn drop(&mut self) {
+                    self.0.store(true, Ordering::Relaxed);
+                    self.1.unpark();
+                }
+            }
+            let _stop = Stop(&stop, helper.thread().clone());
+            work()
+        })
+    }
+}
+
 /// Progress of one long phase on stderr, quiet for the first second (short phases print
 /// nothing): then, on a terminal, one line rewritten in place (`skeletonize: collapsing
 /// 42 % (3.1 s)`) at most ten times a second; otherwise a plain line at every tenth.

@@ -131,6 +131,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     };
     let rig: Rig = stage_cli::read_frame(path)?;
     let declared = Options::for_rig(&rig);
+    let progress = std::sync::Arc::new(rig_ir::Progress::default());
     let w = &cli.writer;
     let unit_meter = w.unit_meter.unwrap_or(declared.unit_meter);
     let options = Options {
@@ -141,9 +142,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
         unit_name: cli.unit_name.unwrap_or_else(|| collada_write::unit_name_for(unit_meter).into()),
         unit_meter,
         up_axis: w.up_axis.map_or(declared.up_axis, Axis::up),
+        progress: Some(progress.clone()),
     };
     let write = |w: &mut dyn Write| {
-        collada_write::write_document(&rig, &options, w).map_err(std::io::Error::other)
+        log.watch("writing the document (sections)", &progress, || {
+            collada_write::write_document(&rig, &options, w).map_err(std::io::Error::other)
+        })
     };
     match cli.io.output.as_deref() {
         Some(out) => stage_cli::write_atomic_with(out, write)?,

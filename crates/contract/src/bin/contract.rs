@@ -92,7 +92,18 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let on_proxy = cli.proxy_above > 0 && n > cli.proxy_above;
     let by_volume = graph.report.repaired.boundary_edges == 0 && !on_proxy;
     let mut said_setup = false;
-    let out = contract::run_with_progress(graph, &options, &mut |p| {
+    let mut meter = Some(log.meter("medial points (shrinking balls)"));
+    let out = contract::run_reporting(graph, &options, &mut |e| {
+        let p = match e {
+            contract::Event::MedialPoints(f) => {
+                if let Some(m) = meter.as_mut() {
+                    m.set(f);
+                }
+                return;
+            }
+            contract::Event::Iteration(p) => p,
+        };
+        meter = None;
         if !said_setup {
             said_setup = true;
             log.info(format_args!(

@@ -78,10 +78,14 @@ fn main() -> ExitCode {
     stage_cli::run_main("skinweights", || run(cli))
 }
 
+/// What the progress meter shows.
+const LABEL: &str = "skin weights (joints solved)";
+
 fn run(cli: Cli) -> Result<(), CliError> {
     let log = Log::new("skinweights", cli.io.quiet);
     let path = cli.io.input.as_deref();
     let shown = input_name(path);
+    let progress = std::sync::Arc::new(skinweights::Progress::default());
     let options = skinweights::Options {
         method: match cli.method {
             Method::Geodesic => SkinMethod::Geodesic,
@@ -97,12 +101,14 @@ fn run(cli: Cli) -> Result<(), CliError> {
         },
         smooth_cutoff: !cli.hard_cutoff,
         threads: cli.threads,
+        progress: Some(progress.clone()),
     };
     skinweights::check_options(&options).map_err(|e| CliError::usage(&e))?;
     let rig = match &cli.skeleton {
         None => {
             let skeleton = stage_cli::read_frame(path)?;
-            skinweights::run(skeleton, &options).map_err(|e| CliError::about(&shown, &e))?
+            log.watch(LABEL, &progress, || skinweights::run(skeleton, &options))
+                .map_err(|e| CliError::about(&shown, &e))?
         }
         Some(file) => {
             let file_shown = stage_cli::show_path(file);
@@ -124,18 +130,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
             log.info(format_args!("{} joints from {file_shown}", joints.len()));
             // A skeleton that does not fit the mesh may be either file's fault (a skeleton in
             // other units, or a damaged frame): name the skeleton file and the mesh.
-            skinweights::with_skeleton_file(contracted, &joints, &file_shown, &options).map_err(
-                |e| {
-                    if e.is_about_skeleton() {
-                        CliError::msg(format!(
-                            "{file_shown}: {} (against the mesh of {shown})",
-                            stage_cli::chain(&e)
-                        ))
-                    } else {
-                        CliError::about(&shown, &e)
-                    }
-                },
-            )?
+            log.watch(LABEL, &progress, || {
+                skinweights::with_skeleton_file(contracted, &joints, &file_shown, &options)
+            })
+            .map_err(|e| {
+                if e.is_about_skeleton() {
+                    CliError::msg(format!(
+                        "{file_shown}: {} (against the mesh of {shown})",
+                        stage_cli::chain(&e)
+                    ))
+                } else {
+                    CliError::about(&shown, &e)
+                }
+            })?
         }
     };
     if let Some(h) = &rig.report.heat {

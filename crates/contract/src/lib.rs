@@ -18,7 +18,7 @@
 //! contraction bridges concavities and, once W_L dominates, straightens the skeleton into
 //! chords that swallow limbs; without the row scaling, coarse tubes and loops (bob) still
 //! shorten, because their collapsed triangles make L strong (measured on the dev set; see
-//! the README). After each step `W_L ← s_L·W_L` (capped)
+//! docs/method.md). After each step `W_L ← s_L·W_L` (capped)
 //! and `W_H,i ← W_H⁰·√(A⁰_i / Aᵗ_i)` (capped), A_i the one-ring area. One sparse
 //! Cholesky per iteration: the fill-reducing ordering and symbolic factorisation are
 //! computed once, only the numeric factorisation repeats (faer, supernodal).

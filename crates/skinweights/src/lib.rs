@@ -622,6 +622,10 @@ fn heat_weights(
     let g = &skeleton.contracted.graph;
     let joints = skeleton.joints.len();
     let threads = threads_for(options);
+    let solve = |surface: &heat::Surface<'_>| {
+        let progress = options.progress.as_deref();
+        heat::solve(surface, bones, joints, options.heat_strength, kept, threads, progress)
+    };
     // A skeleton from `skeletonize` is inside by construction; a file's may not be.
     if from_file && !any_bone_inside(&g.welded.positions, &g.welded.triangles, bones) {
         return Err(Error::BonesOutside);
@@ -634,15 +638,7 @@ fn heat_weights(
             edges: proxy.edges.clone(),
             joining: non_face_edges(&proxy.edges, &proxy.triangles),
         };
-        let (top, mut report) = heat::solve(
-            &surface,
-            bones,
-            joints,
-            options.heat_strength,
-            kept,
-            threads,
-            options.progress.as_deref(),
-        )?;
+        let (top, mut report) = solve(&surface)?;
         report.on_proxy = true;
         return Ok((interpolate(&g.welded.positions, &rest, &top, kept), report));
     }
@@ -652,15 +648,7 @@ fn heat_weights(
         edges: g.edges.iter().map(|e| [e.a, e.b]).collect(),
         joining: g.edges.iter().map(|e| e.kind == EdgeKind::Joining).collect(),
     };
-    Ok(heat::solve(
-        &surface,
-        bones,
-        joints,
-        options.heat_strength,
-        kept,
-        threads,
-        options.progress.as_deref(),
-    )?)
+    Ok(solve(&surface)?)
 }
 
 /// Whether some point of some bone is inside the mesh; always true when the mesh does not

@@ -9,7 +9,9 @@
 //!   end beyond the junctions is the head, the other the tail;
 //! - **hand**: four or more leaves whose directions from one joint (the palm) lie within
 //!   a cone, of comparable lengths;
-//! - **other**: none of these.
+//! - **other**: none of these — and, without a search, any tree of more than
+//!   [`MAX_JOINTS`] joints or [`MAX_LEAVES`] leaves (the classifiers walk paths between
+//!   pairs of leaves).
 //!
 //! The up direction is the one the file or `--up-axis` gives; when that does not make a
 //! biped or a quadruped, the other five axis directions are tried and the best fit wins
@@ -1106,6 +1108,10 @@ pub(crate) struct Named {
 
 /// Below this fit the classification is not trusted (the joints keep generic names).
 pub const MIN_CONFIDENCE: Real = 0.5;
+/// Trees with more joints or leaves than these are `other` without a search (the dev
+/// meshes' skeletons have at most 56 joints and 22 leaves).
+pub const MAX_JOINTS: usize = 600;
+pub const MAX_LEAVES: usize = 80;
 
 /// Classifies `joints` (user units; regions over the welded vertices `orig`, normalised)
 /// and, for a biped or quadruped, names them by `scheme` (see the module docs). `up` is the
@@ -1125,6 +1131,26 @@ pub(crate) fn name_skeleton(
         return Err(joints);
     }
     let tree = Tree::new(&joints, orig, norm);
+    // The classifiers walk paths between pairs of leaves: a tree far larger than any body's
+    // (a triangle soup's thousands of joints) is not a body, and is not searched.
+    if joints.len() > MAX_JOINTS || tree.leaves().len() > MAX_LEAVES {
+        drop(tree);
+        let n = joints.len();
+        let report = BodyReport {
+            kind: BodyKind::Other,
+            confidence: 0.0,
+            up: {
+                let mut v = [0.0; 3];
+                v[up.0] = 1.0;
+                v
+            },
+            forward: [0.0; 3],
+            scheme: String::new(),
+            merged: 0,
+            added: 0,
+        };
+        return Ok(Named { joints, new_index: (0..n as u32).collect(), pairs: Vec::new(), report });
+    }
     let axis = |a: usize, s: Real| {
         let mut v = [0.0; 3];
         v[a] = s;
@@ -1485,5 +1511,80 @@ fn mirror_role(r: Role) -> Role {
         Role::HandEnd(s) => Role::HandEnd(o(s)),
         Role::ToeEnd(s) => Role::ToeEnd(o(s)),
         other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn joint(position: Vec3, parent: Option<u32>) -> Joint {
+        Joint { name: String::new(), position, parent, vertices: Vec::new(), volume: 0.0 }
+    }
+
+    /// Two feet and a spine of 2,000 joints each with a side leaf (the many-joint trees
+    /// a triangle soup can give) is `other` at once: searched pair by pair (every two side
+    /// leaves as arms), it would take minutes.
+    #[test]
+    fn a_huge_tree_is_other_without_a_search() {
+        let mut joints = vec![joint([0.0, 1.0, 0.0], None)];
+        joints.push(joint([0.3, 0.0, 0.0], Some(0)));
+        joints.push(joint([-0.3, 0.0, 0.0], Some(0)));
+        let mut spine = 0u32;
+        for k in 0..2000 {
+            let y = 1.0 + (k + 1) as Real * 0.001;
+            joints.push(joint([0.0, y, 0.0], Some(spine)));
+            spine = joints.len() as u32 - 1;
+            let side = if k % 2 == 0 { 0.5 } else { -0.5 };
+            joints.push(joint([side, y, 0.0], Some(spine)));
+        }
+        let orig: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
+        let start = std::time::Instant::now();
+        let named = name_skeleton(
+            joints,
+            &orig,
+            Normalization::IDENTITY,
+            (1, true),
+            None,
+            KindChoice::Auto,
+            Scheme::Mixamo,
+        )
+        .ok()
+        .unwrap();
+        assert_eq!(named.report.kind, BodyKind::Other);
+        assert_eq!(named.joints.len(), 4003);
+        assert!(start.elapsed().as_secs() < 10);
+    }
+
+    /// The alignment keeps a sharp bend (an elbow) and splits a name in where no joint is.
+    #[test]
+    fn alignment_keeps_bends_and_splits_missing_names() {
+        let pos = |p: Vec3| p;
+        let mut joints = vec![joint(pos([0.0, 0.0, 0.0]), None)];
+        // Straight to x = 1, a right-angle bend, down to y = -1; extra straight joints.
+        for (k, p) in
+            [[0.25, 0.0, 0.0], [0.5, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, -0.5, 0.0], [1.0, -1.0, 0.0]]
+                .into_iter()
+                .enumerate()
+        {
+            joints.push(joint(p, Some(k as u32)));
+        }
+        let orig: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
+        let tree = Tree::new(&joints, &orig, Normalization::IDENTITY);
+        let path = [1, 2, 3, 4, 5];
+        // Names at 0.1, 0.5 (the bend), 1: the bend joint (3, at fraction 0.5) is kept.
+        let slots = align(&tree, 0, &path, &[0.1, 0.5, 1.0]);
+        assert_eq!(slots[1], Slot::Joint(3));
+        assert_eq!(slots[2], Slot::Joint(5));
+        // Five names on a two-joint chain: three are split in, in order.
+        let slots = align(&tree, 0, &[3, 5], &[0.2, 0.4, 0.6, 0.8, 1.0]);
+        assert_eq!(slots.iter().filter(|s| matches!(s, Slot::Split(_))).count(), 3);
+        let mut last = 0.0;
+        for s in &slots {
+            if let Slot::Split(f) = s {
+                assert!(*f > last);
+                last = *f;
+            }
+        }
     }
 }

@@ -913,8 +913,8 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
                     });
                     let (r1, r2, f1, f2) = (four[0], four[1], four[2], four[3]);
                     let side = |k: usize| dot(tree.pos[k], across);
-                    let mid = dot(tree.pos[r1], across) * 0.0
-                        + 0.25 * four.iter().map(|&k| side(k)).sum::<Real>();
+                    // Each pair straddles the four feet's middle across the body.
+                    let mid = 0.25 * four.iter().map(|&k| side(k)).sum::<Real>();
                     if (side(r1) - mid) * (side(r2) - mid) >= 0.0
                         || (side(f1) - mid) * (side(f2) - mid) >= 0.0
                     {

@@ -406,8 +406,10 @@ pub fn build(rig: &Rig, options: &Options) -> Result<Document, Error> {
     }
     let parents: Vec<Option<u32>> = joints.iter().map(|j| j.parent).collect();
     let lateral = skeleton.report.lateral(up);
-    let world: Vec<Mat4> = rig_geom::bind_frames(&joint_pos, &parents, up, lateral)
-        .into_iter()
+    // In the user's coordinates (the demo clip is keyed there), then turned to the file's.
+    let world_user = rig_geom::bind_frames(&joint_pos, &parents, up, lateral);
+    let world: Vec<Mat4> = world_user
+        .iter()
         .map(|m| {
             let r = [
                 [m[0][0], m[0][1], m[0][2]],
@@ -515,7 +517,6 @@ pub fn build(rig: &Rig, options: &Options) -> Result<Document, Error> {
         None => None,
         Some(demo) => {
             let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
-            let world_user = rig_geom::bind_frames(&joint_pos, &parents, up, lateral);
             Some(
                 rig_geom::clip::demo_clip(
                     demo,

@@ -47,7 +47,7 @@ pub fn bend_clip(local: &[Mat4], parents: &[Option<u32>], degrees: Real) -> Clip
 
 /// The Mixamo name a joint of any `skeletonize --names` scheme stands for.
 pub fn mixamo_name(name: &str) -> Option<&'static str> {
-    const ALIASES: [(&str, [&str; 3]); 15] = [
+    const ALIASES: [(&str, [&str; 3]); 14] = [
         ("Hips", ["Hips", "Hips", "hips"]),
         ("Spine", ["Spine", "Spine", "spine"]),
         ("Spine1", ["Spine1", "Chest", "spine.001"]),
@@ -62,7 +62,6 @@ pub fn mixamo_name(name: &str) -> Option<&'static str> {
         ("RightFoot", ["RightFoot", "RightFoot", "foot.R"]),
         ("RightArm", ["RightArm", "RightUpperArm", "upper_arm.R"]),
         ("RightForeArm", ["RightForeArm", "RightLowerArm", "forearm.R"]),
-        ("Head", ["Head", "Head", "head"]),
     ];
     let bare = name.rsplit(':').next().unwrap_or(name);
     ALIASES.iter().find(|(_, spellings)| spellings.contains(&bare)).map(|(m, _)| *m)

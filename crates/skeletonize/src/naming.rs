@@ -215,11 +215,18 @@ impl<'a> Tree<'a> {
 
     /// Breadth-first parents from `from` (`usize::MAX` for `from` and unreachable joints).
     fn parents_from(&self, from: usize) -> Vec<usize> {
+        self.breadth_first(from).1
+    }
+
+    /// The joints reached from `from` in breadth-first order, and each one's parent.
+    fn breadth_first(&self, from: usize) -> (Vec<usize>, Vec<usize>) {
+        let mut order = Vec::new();
         let mut parent = vec![usize::MAX; self.len()];
         let mut seen = vec![false; self.len()];
         seen[from] = true;
         let mut queue = VecDeque::from([from]);
         while let Some(a) = queue.pop_front() {
+            order.push(a);
             for &b in &self.adj[a] {
                 if !seen[b] {
                     seen[b] = true;
@@ -228,7 +235,7 @@ impl<'a> Tree<'a> {
                 }
             }
         }
-        parent
+        (order, parent)
     }
 
     /// The joints from `a` to `b`, both included.
@@ -1135,21 +1142,7 @@ pub(crate) fn name_skeleton(
     // (a triangle soup's thousands of joints) is not a body, and is not searched.
     if joints.len() > MAX_JOINTS || tree.leaves().len() > MAX_LEAVES {
         drop(tree);
-        let n = joints.len();
-        let report = BodyReport {
-            kind: BodyKind::Other,
-            confidence: 0.0,
-            up: {
-                let mut v = [0.0; 3];
-                v[up.0] = 1.0;
-                v
-            },
-            forward: [0.0; 3],
-            scheme: String::new(),
-            merged: 0,
-            added: 0,
-        };
-        return Ok(Named { joints, new_index: (0..n as u32).collect(), pairs: Vec::new(), report });
+        return Ok(unnamed(joints, BodyKind::Other, 0.0, up.0));
     }
     let axis = |a: usize, s: Real| {
         let mut v = [0.0; 3];
@@ -1201,25 +1194,28 @@ pub(crate) fn name_skeleton(
             let hand = classify_hand(&tree);
             let kind = if hand >= MIN_CONFIDENCE { BodyKind::Hand } else { BodyKind::Other };
             drop(tree);
-            let n = joints.len();
-            let report = BodyReport {
-                kind,
-                confidence: if kind == BodyKind::Hand { hand } else { 0.0 },
-                up: axis(up.0, 1.0),
-                forward: [0.0; 3],
-                scheme: String::new(),
-                merged: 0,
-                added: 0,
-            };
-            return Ok(Named {
-                joints,
-                new_index: (0..n as u32).collect(),
-                pairs: Vec::new(),
-                report,
-            });
+            let confidence = if kind == BodyKind::Hand { hand } else { 0.0 };
+            return Ok(unnamed(joints, kind, confidence, up.0));
         }
     };
     Ok(apply(tree, body, norm, scheme, plane))
+}
+
+/// `joints` as they are, with a report of their kind (not named) and the up axis `up`.
+fn unnamed(joints: Vec<Joint>, kind: BodyKind, confidence: Real, up: usize) -> Named {
+    let mut up_v = [0.0; 3];
+    up_v[up] = 1.0;
+    let report = BodyReport {
+        kind,
+        confidence,
+        up: up_v,
+        forward: [0.0; 3],
+        scheme: String::new(),
+        merged: 0,
+        added: 0,
+    };
+    let new_index = (0..joints.len() as u32).collect();
+    Named { joints, new_index, pairs: Vec::new(), report }
 }
 
 /// Names the chains of a classified body, re-roots at the hips, numbers breadth first.
@@ -1414,14 +1410,7 @@ fn apply(
     tree.role[hips] = Some(Role::Hips);
 
     // Breadth first from the hips.
-    let parent = tree.parents_from(hips);
-    let mut order = vec![hips];
-    let mut i = 0;
-    while i < order.len() {
-        let a = order[i];
-        order.extend(tree.adj[a].iter().copied().filter(|&b| parent[b] == a));
-        i += 1;
-    }
+    let (order, parent) = tree.breadth_first(hips);
     let mut new_index = vec![u32::MAX; tree.len()];
     for (i, &a) in order.iter().enumerate() {
         new_index[a] = i as u32;

@@ -30,6 +30,7 @@
 mod laplacian;
 mod medial;
 mod proxy;
+mod watertight;
 
 use std::time::{Duration, Instant};
 
@@ -37,7 +38,10 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::{Mat, Side};
 use rig_geom::{norm, Aabb, Real, Vec3};
-use rig_ir::{ContractParams, Contracted, IterationStats, MeshGraph, StopReason};
+use rig_ir::{
+    ContractParams, Contracted, ContractionProxy, IterationStats, MeshGraph, Normalization,
+    ProxyKind, StopReason,
+};
 
 /// Options of the `contract` stage; see `contract --help`.
 #[derive(Debug, Clone)]
@@ -58,10 +62,16 @@ pub struct Options {
     pub medial_weight: Real,
     /// Stop once a step moves vertices less than this on average (normalised units).
     pub min_step: Real,
-    /// Meshes with more welded vertices than this are contracted on a simplified proxy of
-    /// about `proxy_vertices` vertices, and the result is mapped back; 0 never does.
+    /// Which proxy, if any, to contract instead of the mesh.
+    pub proxy: ProxyMode,
+    /// With [`ProxyMode::Auto`], clean meshes with more welded vertices than this are
+    /// contracted on a vertex-clustering proxy of about `proxy_vertices` vertices, and the
+    /// result is mapped back; 0 never does.
     pub proxy_above: usize,
     pub proxy_vertices: usize,
+    /// Cells of the watertight proxy's voxel grid along the mesh's longest side; `None`:
+    /// from the surface area (about 12,000 proxy vertices).
+    pub proxy_resolution: Option<u32>,
     /// Keep every iteration's positions in the frame (debugging).
     pub keep_iterations: bool,
 }
@@ -78,11 +88,28 @@ impl Default for Options {
             max_iterations: 20,
             medial_weight: 0.5,
             min_step: 5e-4,
+            proxy: ProxyMode::Auto,
             proxy_above: 100_000,
             proxy_vertices: 25_000,
+            proxy_resolution: None,
             keep_iterations: false,
         }
     }
+}
+
+/// Which mesh `contract` works on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProxyMode {
+    /// A watertight proxy for a dirty mesh (`mesh-graph` says why in its report), a
+    /// clustering proxy for a clean one above `proxy_above` vertices, else the mesh.
+    #[default]
+    Auto,
+    /// Always the watertight proxy.
+    Watertight,
+    /// The clustering proxy (at `proxy_vertices`) whenever the mesh is larger than that.
+    Cluster,
+    /// Always the mesh itself.
+    None,
 }
 
 /// Why contraction could not run.
@@ -112,6 +139,11 @@ pub struct Progress<'a> {
 /// What [`run_reporting`] tells its callback.
 #[derive(Debug, Clone, Copy)]
 pub enum Event<'a> {
+    /// Contraction runs on a proxy of this kind.
+    Proxy(ProxyKind),
+    /// The mesh was to get a watertight proxy, but it encloses no volume (a sheet, a
+    /// flat cut-out): it is contracted as it is.
+    NoSolid,
     /// The fraction of vertices whose medial point (shrinking ball) is found.
     MedialPoints(f64),
     /// An accepted iteration.
@@ -145,35 +177,36 @@ pub fn run_reporting(
 ) -> Result<Contracted, Error> {
     check_options(options)?;
     let n = graph.welded.positions.len();
-    if options.proxy_above > 0 && n > options.proxy_above && options.proxy_vertices < n {
+    let watertight = match options.proxy {
+        ProxyMode::Watertight => Some("forced (--proxy watertight)".to_string()),
+        ProxyMode::Auto => graph.report.dirty.clone(),
+        ProxyMode::Cluster | ProxyMode::None => None,
+    };
+    if let Some(reason) = watertight {
+        match watertight::build(&graph, options.proxy_resolution) {
+            Ok(w) => {
+                progress(Event::Proxy(ProxyKind::Watertight));
+                let (vertex_of, cells, build) = (w.vertex_of, w.cells, w.build.as_secs_f64());
+                let meta = (ProxyKind::Watertight, reason, cells, build);
+                return on_proxy(graph, w.graph, vertex_of, meta, options, progress);
+            }
+            Err(watertight::Refused::Sheet) => progress(Event::NoSolid),
+            Err(watertight::Refused::NoArea | watertight::Refused::Graph) => {}
+        }
+    }
+    let cluster = match options.proxy {
+        ProxyMode::Auto => options.proxy_above > 0 && n > options.proxy_above,
+        ProxyMode::Cluster => true,
+        ProxyMode::Watertight | ProxyMode::None => false,
+    };
+    if cluster && options.proxy_vertices < n {
+        progress(Event::Proxy(ProxyKind::Cluster));
+        let start = Instant::now();
         if let Some((pg, vertex_of)) = proxy::build(&graph, options.proxy_vertices) {
-            let closed = graph.report.repaired.boundary_edges == 0;
-            let core = contract_graph(&pg, options, closed, progress)?;
-            let pn = pg.normalization;
-            let rest: Vec<Vec3> = pg.welded.positions.iter().map(|&p| pn.to_user(p)).collect();
-            let back = |moved: &[Vec3]| {
-                let moved: Vec<Vec3> = moved.iter().map(|&p| pn.to_user(p)).collect();
-                proxy::map_back(&graph.welded.positions, &rest, &moved)
-            };
-            let positions = back(&core.positions);
-            let kept_iterations = core.kept_iterations.iter().map(|k| back(k)).collect();
-            let params = ContractParams { proxy_vertices: rest.len() as u64, ..core.params };
-            let proxy = rig_ir::ContractionProxy {
-                vertex_of,
-                // `pn.to_user` is the original's normalised frame: the proxy was built there.
-                contracted: core.positions.iter().map(|&p| pn.to_user(p)).collect(),
-                triangles: pg.welded.triangles.clone(),
-                edges: pg.edges.iter().map(|e| [e.a, e.b]).collect(),
-            };
-            return Ok(Contracted {
-                graph,
-                positions,
-                params,
-                iterations: core.iterations,
-                stop: core.stop,
-                kept_iterations,
-                proxy: Some(proxy),
-            });
+            let build = start.elapsed().as_secs_f64();
+            let reason = format!("more than {} vertices", options.proxy_above);
+            let meta = (ProxyKind::Cluster, reason, 0, build);
+            return on_proxy(graph, pg, vertex_of, meta, options, progress);
         }
     }
     let closed = graph.report.repaired.boundary_edges == 0;
@@ -186,6 +219,68 @@ pub fn run_reporting(
         stop: core.stop,
         kept_iterations: core.kept_iterations,
         proxy: None,
+    })
+}
+
+/// Contracts the proxy `pg` (built in `graph`'s normalised frame; `vertex_of` maps every
+/// welded vertex to a proxy vertex) and maps the result back; `meta` is the proxy's kind,
+/// the reason for it, its grid's cells and its build time in seconds.
+fn on_proxy(
+    graph: MeshGraph,
+    pg: MeshGraph,
+    vertex_of: Vec<u32>,
+    (kind, reason, cells, build_seconds): (ProxyKind, String, u32, Real),
+    options: &Options,
+    progress: &mut dyn FnMut(Event<'_>),
+) -> Result<Contracted, Error> {
+    // The watertight proxy is closed; a clustering proxy of a closed mesh may have holes
+    // of its own but stands for a closed surface.
+    let closed = kind == ProxyKind::Watertight || graph.report.repaired.boundary_edges == 0;
+    let core = contract_graph(&pg, options, closed, progress)?;
+    let pn = pg.normalization;
+    // `pn.to_user` is the original's normalised frame: the proxy was built there.
+    let rest: Vec<Vec3> = pg.welded.positions.iter().map(|&p| pn.to_user(p)).collect();
+    let back = |moved: &[Vec3]| {
+        let moved: Vec<Vec3> = moved.iter().map(|&p| pn.to_user(p)).collect();
+        proxy::map_back(&graph.welded.positions, &rest, &moved)
+    };
+    let positions = back(&core.positions);
+    let kept_iterations = core.kept_iterations.iter().map(|k| back(k)).collect();
+    let params = ContractParams { proxy_vertices: rest.len() as u64, ..core.params };
+    let mut px = ContractionProxy {
+        kind,
+        reason,
+        cells,
+        build_seconds,
+        vertex_of,
+        contracted: core.positions.iter().map(|&p| pn.to_user(p)).collect(),
+        rest,
+        triangles: pg.welded.triangles.clone(),
+        edges: pg.edges.iter().map(|e| [e.a, e.b]).collect(),
+        graph: None,
+    };
+    if px.kind == ProxyKind::Watertight {
+        // The proxy's own graph, in the user's units: its positions were in the original's
+        // normalised frame, which `graph.normalization` maps to the user's.
+        let n0 = graph.normalization;
+        let mut own = pg;
+        own.normalization =
+            Normalization { center: n0.to_user(pn.center), scale: pn.scale * n0.scale };
+        for p in &mut own.source.positions {
+            *p = n0.to_user(*p);
+        }
+        own.source.name = format!("watertight proxy of {}", graph.source.name);
+        own.source.up_axis = graph.source.up_axis;
+        px.graph = Some(Box::new(own));
+    }
+    Ok(Contracted {
+        graph,
+        positions,
+        params,
+        iterations: core.iterations,
+        stop: core.stop,
+        kept_iterations,
+        proxy: Some(px),
     })
 }
 
@@ -437,6 +532,9 @@ pub fn check_options(o: &Options) -> Result<(), Error> {
     }
     if o.max_iterations == 0 {
         return bad("max-iterations", 0.0, "must be at least 1");
+    }
+    if let Some(r) = o.proxy_resolution.filter(|r| !(16..=1024).contains(r)) {
+        return bad("proxy-resolution", r as Real, "must be in 16..=1024");
     }
     if o.proxy_above > 0 && o.proxy_vertices < 1000 {
         return bad("proxy-vertices", o.proxy_vertices as Real, "must be at least 1000");

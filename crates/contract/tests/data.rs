@@ -45,7 +45,10 @@ fn every_dev_mesh_contracts_finitely_inside_and_keeps_its_extent() {
         }
         let last = c.iterations.last().unwrap();
         let r = &c.graph.report.repaired;
-        let closed = c.params.by_volume && r.nonmanifold_edges == 0;
+        // On a watertight proxy the stop test measured the proxy's volume: the user's mesh
+        // may still be open.
+        let watertight = c.proxy.as_ref().is_some_and(|p| p.kind == rig_ir::ProxyKind::Watertight);
+        let closed = c.params.by_volume && !watertight && r.nonmanifold_edges == 0;
         let inside = if closed { inside_fraction(&c) } else { f64::NAN };
         let extent = rig_geom::Aabb::of_points(&c.positions).diagonal();
         rows.push(format!(

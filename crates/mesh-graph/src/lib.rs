@@ -14,6 +14,7 @@
 //! Madaras, "Extraction of skinning data by mesh contraction with Collada 1.5 support",
 //! section "graph conversion"; DESIGN.md 3.1.
 
+mod dirt;
 mod join;
 mod report;
 mod spurious;
@@ -25,6 +26,7 @@ use rig_ir::{
     EdgeKind, GraphEdge, GraphReport, MeshGraph, Normalization, Real, SourceMesh, WeldedMesh,
 };
 
+pub use dirt::{watertight_reason, MAX_BOUNDARY, MAX_NONMANIFOLD, MAX_PARTS};
 pub use report::report_text;
 pub use topology::topology_counts;
 
@@ -172,14 +174,16 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
         .collect();
     edges.sort_unstable_by_key(|e| (e.a, e.b));
 
-    Ok(MeshGraph {
+    let mut graph = MeshGraph {
         source,
         welded: WeldedMesh { positions, triangles, vertex_of_source },
         normalization,
         edges,
         removed_edges: sp.removed,
         report,
-    })
+    };
+    graph.report.dirty = watertight_reason(&graph);
+    Ok(graph)
 }
 
 /// The options' own checks (also run by [`run`]): binaries call it before reading input.

@@ -60,5 +60,14 @@ pub fn report_text(r: &GraphReport) -> String {
         r.joining_edges_added,
         r.graph_components_after
     );
+    let _ = writeln!(
+        s,
+        "  {:<34} {}",
+        "watertight proxy:",
+        match &r.dirty {
+            Some(why) => format!("yes, by default ({why})"),
+            None => "no (clean enough to contract as it is)".into(),
+        }
+    );
     s
 }

@@ -1,6 +1,7 @@
 //! Geometry kernels shared by the meshrig stages: `[f64; 3]` vector helpers, axis-aligned
 //! bounding boxes, a static 3-D kd-tree (nearest neighbour with a filter, radius queries),
-//! a CSR graph with Dijkstra, a triangle BVH for segment queries and a point-in-mesh test.
+//! a CSR graph with Dijkstra, a triangle BVH for segment queries, a point-in-mesh test and
+//! fast generalised winding numbers.
 //! Everything is deterministic: ties are broken by point index.
 
 mod bvh;
@@ -13,6 +14,7 @@ mod mat4;
 mod mirror;
 mod pieces;
 mod union_find;
+mod winding;
 
 pub use bvh::TriangleBvh;
 pub use frames::{bind_frames, local_frames, quaternion_of, rotation_of_quaternion, UpAxis};
@@ -26,6 +28,7 @@ pub use mat4::{
 pub use mirror::{mirror_plane, MirrorPlane};
 pub use pieces::{components, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT};
 pub use union_find::UnionFind;
+pub use winding::WindingNumber;
 
 pub type Real = f64;
 pub type Vec3 = [Real; 3];

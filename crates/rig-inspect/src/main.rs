@@ -61,6 +61,10 @@ struct Cli {
     /// along, else y].
     #[arg(long = "up-axis", visible_alias = "up", value_name = "AXIS", value_parser = parse_up, requires = "png")]
     up: Option<rig_render::Up>,
+    /// With --obj or --png on a frame contracted on a watertight proxy (`contract --proxy`):
+    /// show the proxy as a mesh-graph frame is shown, instead of the user's mesh.
+    #[arg(long)]
+    proxy: bool,
 }
 
 fn parse_view(s: &str) -> Result<rig_render::View, String> {
@@ -83,8 +87,25 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<(), CliError> {
     let path = cli.input.as_deref();
     let bytes = stage_cli::read_input(path)?;
-    let frame = rig_ir::decode_frame(&bytes).map_err(|e| CliError::about(&input_name(path), &e))?;
+    let mut frame =
+        rig_ir::decode_frame(&bytes).map_err(|e| CliError::about(&input_name(path), &e))?;
     drop(bytes);
+    if cli.proxy {
+        let contracted = match &frame {
+            Frame::Contracted(c) => Some(&**c),
+            Frame::Skeleton(k) => Some(&k.contracted),
+            Frame::Rig(r) => Some(&r.skeleton.contracted),
+            _ => None,
+        };
+        let Some(pg) = contracted.and_then(|c| c.proxy.as_ref()).and_then(|p| p.graph.clone())
+        else {
+            return Err(CliError::msg(format!(
+                "{}: --proxy needs a frame contracted on a watertight proxy (contract --proxy watertight)",
+                input_name(path)
+            )));
+        };
+        frame = Frame::MeshGraph(Box::new(*pg));
+    }
     if cli.json {
         let stdout = std::io::stdout();
         let mut w = std::io::BufWriter::new(stdout.lock());

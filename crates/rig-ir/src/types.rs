@@ -139,6 +139,10 @@ pub struct GraphReport {
     /// Length thresholds used (normalised units).
     pub median_edge_length: Real,
     pub spurious_length_threshold: Real,
+    /// Why the mesh is too dirty to contract as it is (then `contract` uses a watertight
+    /// proxy by default); `None` for a clean enough mesh.
+    #[serde(deserialize_with = "crate::bounded::opt_string")]
+    pub dirty: Option<String>,
 }
 
 /// Output of `mesh-graph`: the source mesh, the welded mesh and the graph E.
@@ -215,24 +219,58 @@ pub struct ContractParams {
     /// Medial attraction μ (W_M = μ·W_L); 0 = none.
     pub medial_weight: Real,
     pub min_step: Real,
-    /// Vertices of the simplified proxy the contraction ran on (0: the mesh itself).
-    /// Iteration statistics are then the proxy's.
+    /// Vertices of the proxy the contraction ran on (0: the mesh itself); see
+    /// [`Contracted::proxy`]. Iteration statistics are then the proxy's.
     pub proxy_vertices: u64,
     /// Whether the stop test used volume (closed) or area (open).
     pub by_volume: bool,
 }
 
-/// The simplified mesh a large mesh was contracted on (see `contract --proxy-above`), kept
-/// so that `skeletonize` can collapse it instead of the full mesh.
+/// Which proxy a mesh was contracted on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum ProxyKind {
+    /// A vertex clustering of a large clean mesh (`contract --proxy-above`).
+    #[default]
+    Cluster,
+    /// A closed manifold surface of the mesh's solid (voxels filled by the winding number),
+    /// for dirty meshes: holes, cuts, soups, non-manifold spots, many parts.
+    Watertight,
+}
+
+impl ProxyKind {
+    pub fn describe(self) -> &'static str {
+        match self {
+            ProxyKind::Cluster => "cluster",
+            ProxyKind::Watertight => "watertight",
+        }
+    }
+}
+
+/// The mesh a mesh was contracted on instead of itself (see `contract --proxy`), kept so
+/// that `skeletonize` and `skinweights` can work on it instead of the full mesh.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContractionProxy {
-    /// For every welded vertex, the proxy vertex it was clustered into (`#W`).
+    pub kind: ProxyKind,
+    /// Why this proxy was used (the flaw that chose a watertight one, "forced", …).
+    #[serde(deserialize_with = "crate::bounded::string")]
+    pub reason: String,
+    /// Watertight: cells of the voxel grid along the longest side; 0 for a cluster proxy.
+    pub cells: u32,
+    /// Time to build the proxy, in seconds.
+    pub build_seconds: Real,
+    /// For every welded vertex, the proxy vertex it was clustered into or is nearest to
+    /// (`#W`).
     pub vertex_of: Vec<u32>,
-    /// `#P × 3`: the proxy's contracted positions, in the original's normalised frame.
+    /// `#P × 3`: the proxy's positions before and after contraction, in the original's
+    /// normalised frame.
+    pub rest: Vec<[Real; 3]>,
     pub contracted: Vec<[Real; 3]>,
     /// Proxy triangles and graph edges (`a < b`), indices into the proxy vertices.
     pub triangles: Vec<[u32; 3]>,
     pub edges: Vec<[u32; 2]>,
+    /// Watertight: the proxy as a mesh graph of its own, whose normalisation maps to the
+    /// user's units (`skeletonize` builds the skeleton on it).
+    pub graph: Option<Box<MeshGraph>>,
 }
 
 /// Output of `contract`: the mesh graph plus the contracted positions.

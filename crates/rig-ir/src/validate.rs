@@ -222,6 +222,24 @@ impl Validate for Contracted {
         if let Some(px) = &self.proxy {
             let m = px.contracted.len();
             within("proxy contracted position", &px.contracted, NORMALIZED_LIMIT)?;
+            within("proxy rest position", &px.rest, NORMALIZED_LIMIT)?;
+            if px.rest.len() != m {
+                return Err(ValidationError::LengthMismatch {
+                    what: "proxy rest positions",
+                    got: px.rest.len(),
+                    expected: m,
+                });
+            }
+            if let Some(pg) = &px.graph {
+                pg.validate()?;
+                if pg.welded.positions.len() != m {
+                    return Err(ValidationError::LengthMismatch {
+                        what: "proxy graph vertices",
+                        got: pg.welded.positions.len(),
+                        expected: m,
+                    });
+                }
+            }
             if px.vertex_of.len() != n {
                 return Err(ValidationError::LengthMismatch {
                     what: "proxy vertex_of",

@@ -186,7 +186,44 @@ pub fn run(contracted: Contracted, options: &Options) -> Result<Skeleton, Error>
 
 /// Runs stage 3, telling `progress` how far the long phases are: (`"collapsing"`, the
 /// fraction of the contracted mesh's faces collapsed).
+///
+/// A mesh contracted on a watertight proxy is skeletonized on the proxy as its surface
+/// (embedding, volumes, inside tests, symmetry, names all from the proxy's closed solid);
+/// each joint then represents the user's vertices whose nearest proxy vertex it holds.
 pub fn run_with_progress(
+    contracted: Contracted,
+    options: &Options,
+    progress: &mut dyn FnMut(&'static str, f64),
+) -> Result<Skeleton, Error> {
+    let Some((px, pg)) =
+        contracted.proxy.as_ref().and_then(|px| px.graph.as_deref().map(|pg| (px, pg)))
+    else {
+        return skeleton_of(contracted, options, progress);
+    };
+    let (n0, pn) = (contracted.graph.normalization, pg.normalization);
+    let view = Contracted {
+        graph: pg.clone(),
+        positions: px.contracted.iter().map(|&p| pn.to_normalized(n0.to_user(p))).collect(),
+        params: contracted.params,
+        iterations: Vec::new(),
+        stop: contracted.stop,
+        kept_iterations: Vec::new(),
+        proxy: None,
+    };
+    let on_proxy = skeleton_of(view, options, progress)?;
+    let joint_of_vertex: Vec<u32> =
+        px.vertex_of.iter().map(|&q| on_proxy.joint_of_vertex[q as usize]).collect();
+    let mut joints = on_proxy.joints;
+    for j in &mut joints {
+        j.vertices.clear();
+    }
+    for (v, &j) in joint_of_vertex.iter().enumerate() {
+        joints[j as usize].vertices.push(v as u32);
+    }
+    Ok(Skeleton { contracted, joints, joint_of_vertex, report: on_proxy.report })
+}
+
+fn skeleton_of(
     contracted: Contracted,
     options: &Options,
     progress: &mut dyn FnMut(&'static str, f64),
@@ -405,34 +442,14 @@ pub fn run_with_progress(
         (joints, _, sockets) = subdivide::attach_limbs(joints, &body, &depth, &medial);
     }
     // A mirror-symmetric body gets a mirror-symmetric skeleton (not with an exact count).
-    // On a large mesh contracted through a proxy, the proxy's shape (each of its vertices at
-    // the mean of its cluster) is searched for the plane: the same body, a fraction of the
-    // vertices.
-    let plane =
-        (options.symmetry > 0.0 && options.joints.is_none())
-            .then(|| match &contracted.proxy {
-                Some(px) => {
-                    let mut sum = vec![[0.0; 4]; px.contracted.len()];
-                    for (v, &c) in orig.iter().zip(&px.vertex_of) {
-                        let s = &mut sum[c as usize];
-                        *s = [s[0] + v[0], s[1] + v[1], s[2] + v[2], s[3] + 1.0];
-                    }
-                    let rest: Vec<Vec3> =
-                        sum.iter()
-                            .zip(&px.contracted)
-                            .map(|(s, &q)| {
-                                if s[3] > 0.0 {
-                                    [s[0] / s[3], s[1] / s[3], s[2] / s[3]]
-                                } else {
-                                    q
-                                }
-                            })
-                            .collect();
-                    rig_geom::mirror_plane(&rest, &px.triangles)
-                }
-                None => rig_geom::mirror_plane(orig, tris),
-            })
-            .flatten();
+    // On a large mesh contracted through a proxy, the proxy's shape is searched for the
+    // plane: the same body, a fraction of the vertices.
+    let plane = (options.symmetry > 0.0 && options.joints.is_none())
+        .then(|| match &contracted.proxy {
+            Some(px) => rig_geom::mirror_plane(&px.rest, &px.triangles),
+            None => rig_geom::mirror_plane(orig, tris),
+        })
+        .flatten();
     let mut mirror_pairs = Vec::new();
     let mut central = None;
     let used = plane.filter(|p| p.residual <= options.symmetry);
@@ -591,13 +608,18 @@ pub fn run_with_progress(
 /// Whether the mesh encloses a volume, so that "inside" means something
 /// ([`rig_geom::encloses`]: closed, or open only at small holes — horse_v1987 after repair
 /// lacks one triangle, smplx's mouth is a slit; hand_lowres's open wrist is far longer).
+///
+/// Contracted on a watertight proxy, the stop test measured the proxy's volume: then the
+/// mesh's own boundary decides.
 pub fn encloses(contracted: &Contracted) -> bool {
     let g = &contracted.graph;
-    if contracted.params.by_volume {
+    let watertight =
+        contracted.proxy.as_ref().is_some_and(|p| p.kind == rig_ir::ProxyKind::Watertight);
+    if contracted.params.by_volume && !watertight {
         return true;
     }
     if g.report.repaired.boundary_edges == 0 {
-        return false;
+        return watertight;
     }
     rig_geom::encloses(&g.welded.positions, &g.welded.triangles)
 }

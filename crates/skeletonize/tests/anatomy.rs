@@ -107,6 +107,8 @@ fn the_root_is_in_the_torso() {
 /// Small separate pieces get no joint: no joint's region is made of them alone (SMPL-X's
 /// eyeballs, wuson's 48 tuft strands and two horns), and the report lists them. (Before,
 /// smplx had four joints in its eyes and wuson 113 joints, a fan of them in the tuft.)
+/// Wuson is contracted as it is here (`--proxy none`): by default its 51 parts take it
+/// through the watertight proxy, where the pieces are part of one solid.
 #[test]
 fn small_separate_pieces_get_no_joints() {
     if test_data::shared_data().is_none() {
@@ -114,7 +116,11 @@ fn small_separate_pieces_get_no_joints() {
     }
     for (name, pieces) in [("smplx_neutral.obj", 2), ("wuson.obj", 50)] {
         let path = dev_mesh(name).unwrap();
-        let s = skeleton_of(&path, &Options::default());
+        let source = mesh_io::load_path(&path, None).unwrap();
+        let graph = mesh_graph::run(source, &Default::default()).unwrap();
+        let direct = contract::Options { proxy: contract::ProxyMode::None, ..Default::default() };
+        let s = skeletonize::run(contract::run(graph, &direct).unwrap(), &Options::default())
+            .unwrap();
         let welded = &s.contracted.graph.welded;
         let small = rig_geom::small_pieces(&welded.positions, &welded.triangles);
         assert_eq!(small.len(), pieces, "{name}");

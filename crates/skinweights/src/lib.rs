@@ -39,8 +39,8 @@ pub use mesh_io::skeleton_file;
 
 use rig_geom::{add, dist2, dot, scale, sub, Aabb, Graph, Heap, KdTree, Real, Vec3};
 use rig_ir::{
-    Contracted, ContractionProxy, DistanceTo, EdgeKind, HeatReport, Influence, Joint, Rig,
-    Skeleton, SkeletonReport, SkinMethod, SkinParams, SkinReport, StopReason,
+    Contracted, DistanceTo, EdgeKind, HeatReport, Influence, Joint, Rig, Skeleton, SkeletonReport,
+    SkinMethod, SkinParams, SkinReport, StopReason,
 };
 
 pub use heat::HeatError;
@@ -631,16 +631,16 @@ fn heat_weights(
         return Err(Error::BonesOutside);
     }
     if let Some(proxy) = &skeleton.contracted.proxy {
-        let rest = proxy_rest(&g.welded.positions, proxy);
+        let rest = &proxy.rest;
         let surface = heat::Surface {
-            positions: &rest,
+            positions: rest,
             triangles: &proxy.triangles,
             edges: proxy.edges.clone(),
             joining: non_face_edges(&proxy.edges, &proxy.triangles),
         };
         let (top, mut report) = solve(&surface)?;
         report.on_proxy = true;
-        return Ok((interpolate(&g.welded.positions, &rest, &top, kept), report));
+        return Ok((interpolate(&g.welded.positions, rest, &top, kept), report));
     }
     let surface = heat::Surface {
         positions: &g.welded.positions,
@@ -664,23 +664,6 @@ fn any_bone_inside(positions: &[Vec3], triangles: &[[u32; 3]], bones: &pieces::B
             inside.contains(p)
         })
     })
-}
-
-/// The proxy's uncontracted positions: the mean of the welded vertices clustered into
-/// each proxy vertex (how `contract` built it).
-fn proxy_rest(welded: &[Vec3], proxy: &ContractionProxy) -> Vec<Vec3> {
-    let mut sum = vec![[0.0; 4]; proxy.contracted.len()];
-    for (v, &p) in welded.iter().zip(&proxy.vertex_of) {
-        let s = &mut sum[p as usize];
-        for k in 0..3 {
-            s[k] += v[k];
-        }
-        s[3] += 1.0;
-    }
-    sum.iter()
-        .zip(&proxy.contracted)
-        .map(|(s, c)| if s[3] > 0.0 { [s[0] / s[3], s[1] / s[3], s[2] / s[3]] } else { *c })
-        .collect()
 }
 
 /// Edges of `edges` that belong to no triangle (links between separate parts).

@@ -43,16 +43,33 @@ struct Cli {
     /// Stop once the mean step is below this (fraction of the bounding-box diagonal).
     #[arg(long, value_name = "D", default_value_t = contract::Options::default().min_step)]
     min_step: f64,
-    /// Contract meshes with more welded vertices than this on a simplified proxy and map the
-    /// result back (0: never).
+    /// What to contract: `auto` a watertight proxy of a dirty mesh (holes, cuts, soups,
+    /// many parts, non-manifold edges: `mesh-graph --report` says), a clustering proxy of
+    /// a clean mesh above --proxy-above vertices, else the mesh itself.
+    #[arg(long, value_enum, value_name = "KIND", default_value_t = ProxyArg::Auto)]
+    proxy: ProxyArg,
+    /// With `--proxy auto`: contract clean meshes with more welded vertices than this on a
+    /// clustering proxy and map the result back (0: never).
     #[arg(long, value_name = "N", default_value_t = contract::Options::default().proxy_above)]
     proxy_above: usize,
-    /// Size of that proxy, in vertices.
+    /// Size of the clustering proxy, in vertices.
     #[arg(long, value_name = "N", default_value_t = contract::Options::default().proxy_vertices)]
     proxy_vertices: usize,
+    /// Voxel cells of the watertight proxy along the mesh's longest side (16–1024)
+    /// [default: from the surface area, for about 12,000 proxy vertices, within 48–256].
+    #[arg(long, value_name = "CELLS")]
+    proxy_resolution: Option<u32>,
     /// Keep every iteration's positions in the frame (see `rig-inspect --iteration`).
     #[arg(long)]
     keep_iterations: bool,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum ProxyArg {
+    Auto,
+    Watertight,
+    Cluster,
+    None,
 }
 
 fn main() -> ExitCode {
@@ -74,31 +91,52 @@ fn run(cli: Cli) -> Result<(), CliError> {
         max_iterations: cli.max_iterations,
         medial_weight: cli.medial_weight,
         min_step: cli.min_step,
+        proxy: match cli.proxy {
+            ProxyArg::Auto => contract::ProxyMode::Auto,
+            ProxyArg::Watertight => contract::ProxyMode::Watertight,
+            ProxyArg::Cluster => contract::ProxyMode::Cluster,
+            ProxyArg::None => contract::ProxyMode::None,
+        },
         proxy_above: cli.proxy_above,
         proxy_vertices: cli.proxy_vertices,
+        proxy_resolution: cli.proxy_resolution,
         keep_iterations: cli.keep_iterations,
     };
     contract::check_options(&options).map_err(|e| CliError::usage(&e))?;
     let graph: MeshGraph = stage_cli::read_frame(path)?;
     let n = graph.welded.positions.len();
     log.info(format_args!("{shown}: {n} vertices, {} triangles", graph.welded.triangles.len()));
-    if cli.proxy_above > 0 && n > cli.proxy_above {
-        log.info(format_args!(
-            "contracting a proxy of about {} vertices (--proxy-above 0: the full mesh)",
-            cli.proxy_vertices
-        ));
-    }
+    let dirty = graph.report.dirty.clone();
     // The proxy's volume is not tracked (its column would read 1.00 every iteration).
-    let on_proxy = cli.proxy_above > 0 && n > cli.proxy_above;
-    let by_volume = graph.report.repaired.boundary_edges == 0 && !on_proxy;
+    let mut by_volume = graph.report.repaired.boundary_edges == 0;
     let mut said_setup = false;
     let mut meter = Some(log.meter("medial points (shrinking balls)"));
     let out = contract::run_reporting(graph, &options, &mut |e| {
         let p = match e {
+            contract::Event::Proxy(kind) => {
+                by_volume = false;
+                match kind {
+                    rig_ir::ProxyKind::Watertight => log.info(format_args!(
+                        "contracting a watertight proxy: {} (--proxy none: the mesh itself)",
+                        dirty.as_deref().unwrap_or("forced")
+                    )),
+                    rig_ir::ProxyKind::Cluster => log.info(format_args!(
+                        "contracting a clustering proxy of about {} vertices (--proxy none: the full mesh)",
+                        cli.proxy_vertices
+                    )),
+                }
+                return;
+            }
             contract::Event::MedialPoints(f) => {
                 if let Some(m) = meter.as_mut() {
                     m.set(f);
                 }
+                return;
+            }
+            contract::Event::NoSolid => {
+                log.info(format_args!(
+                    "no watertight proxy: the surface encloses no volume (a sheet or a flat cut-out); contracting the mesh itself"
+                ));
                 return;
             }
             contract::Event::Iteration(p) => p,
@@ -127,6 +165,17 @@ fn run(cli: Cli) -> Result<(), CliError> {
         ));
     })
     .map_err(|e| CliError::about(&shown, &e))?;
+    if let Some(px) = &out.proxy {
+        if px.kind == rig_ir::ProxyKind::Watertight {
+            log.info(format_args!(
+                "watertight proxy: {} vertices, {} triangles from {} cells along the longest side, built in {:.2} s",
+                px.rest.len(),
+                px.triangles.len(),
+                px.cells,
+                px.build_seconds
+            ));
+        }
+    }
     let size = stage_cli::write_frame(cli.io.output.as_deref(), &out)?;
     log.done(format_args!(
         "{} after {} iterations ({}), {:.1} MiB frame",

@@ -1,0 +1,44 @@
+//! Whether a repaired mesh is too dirty to contract as it is (DESIGN 3.2): then
+//! `contract` works on a watertight proxy of its solid instead.
+//!
+//! Thresholds by measurement on the dev set: every clean dev mesh stays as it is — the
+//! open wrist of `hand_lowres` (boundary 0.59 × the diagonal), `smplx`'s two eyeballs and
+//! their 32 boundary edges, the horse's one non-manifold edge — while `wuson` (51 parts,
+//! boundary 6.7 ×, 14 non-manifold edges) and `alligator` (boundary 2.8 ×) and synthetic
+//! soups, hole-punched and cut versions of the cat qualify.
+
+use rig_ir::MeshGraph;
+
+/// Boundary longer than this many bounding-box diagonals: holes everywhere or a torn,
+/// open surface.
+pub const MAX_BOUNDARY: f64 = 1.0;
+/// More separate parts than this.
+pub const MAX_PARTS: u64 = 8;
+/// More non-manifold edges than this.
+pub const MAX_NONMANIFOLD: u64 = 8;
+
+/// The reason to contract `g` on a watertight proxy, or `None` for a clean enough mesh.
+pub fn watertight_reason(g: &MeshGraph) -> Option<String> {
+    let r = &g.report.repaired;
+    let tris = g.welded.triangles.len() as u64;
+    if r.components >= 16 && r.components * 8 > tris {
+        return Some(format!("a triangle soup ({} pieces of {tris} triangles)", r.components));
+    }
+    if r.components > MAX_PARTS {
+        return Some(format!("{} separate parts", r.components));
+    }
+    if r.nonmanifold_edges > MAX_NONMANIFOLD {
+        return Some(format!("{} non-manifold edges", r.nonmanifold_edges));
+    }
+    if r.boundary_edges > 0 {
+        // Normalised coordinates: the diagonal is 1.
+        let length = rig_geom::boundary_length(&g.welded.positions, &g.welded.triangles);
+        if length > MAX_BOUNDARY {
+            return Some(format!(
+                "open: {} boundary edges, {length:.1} × the diagonal long",
+                r.boundary_edges
+            ));
+        }
+    }
+    None
+}

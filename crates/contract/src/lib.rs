@@ -119,6 +119,8 @@ pub enum Error {
     BadOption { name: &'static str, value: Real, why: &'static str },
     #[error("every triangle of the mesh has (near) zero area: there is nothing to contract")]
     NoArea,
+    #[error("vertex {vertex} has {degree} neighbours (a fan's hub): the contraction system would hold about {entries} entries (the pairs in its 2-ring); re-triangulate that fan or remesh the model")]
+    Dense { vertex: u32, degree: usize, entries: u64 },
     #[error("the first contraction step failed ({0}); the mesh cannot be contracted")]
     FirstStep(String),
 }
@@ -144,6 +146,9 @@ pub enum Event<'a> {
     /// The mesh was to get a watertight proxy, but it encloses no volume (a sheet, a
     /// flat cut-out): it is contracted as it is.
     NoSolid,
+    /// The mesh was to get a watertight proxy, but deciding its solid would take too long
+    /// (a huge polygon cut into slivers): it is contracted as it is.
+    ProxyTooCostly,
     /// The fraction of vertices whose medial point (shrinking ball) is found.
     MedialPoints(f64),
     /// An accepted iteration.
@@ -191,6 +196,7 @@ pub fn run_reporting(
                 return on_proxy(graph, w.graph, vertex_of, meta, options, progress);
             }
             Err(watertight::Refused::Sheet) => progress(Event::NoSolid),
+            Err(watertight::Refused::Costly) => progress(Event::ProxyTooCostly),
             Err(watertight::Refused::NoArea | watertight::Refused::Graph) => {}
         }
     }
@@ -302,6 +308,7 @@ fn contract_graph(
     progress: &mut dyn FnMut(Event<'_>),
 ) -> Result<Core, Error> {
     let start = Instant::now();
+    check_density(graph)?;
     let tris = &graph.welded.triangles;
     let v0 = graph.welded.positions.clone();
     let n = v0.len();
@@ -538,6 +545,28 @@ pub fn check_options(o: &Options) -> Result<(), Error> {
     }
     if o.proxy_above > 0 && o.proxy_vertices < 1000 {
         return bad("proxy-vertices", o.proxy_vertices as Real, "must be at least 1000");
+    }
+    Ok(())
+}
+
+/// Entries of `LᵀL` beyond which a graph is refused: Σ (degree + 1)² bounds them (each
+/// vertex pairs its closed neighbourhood), 1 GiB and more of pattern and values before
+/// any fill. Clean meshes have about 19 per vertex (koala_1600k: 31 million).
+const MAX_PATTERN: u64 = 64_000_000;
+
+/// Refuses a graph whose normal matrix would be dense around a hub vertex (a 30,000-gon
+/// fanned into one vertex asks for 900 million entries).
+fn check_density(graph: &MeshGraph) -> Result<(), Error> {
+    let mut degree = vec![0usize; graph.welded.positions.len()];
+    for e in &graph.edges {
+        degree[e.a as usize] += 1;
+        degree[e.b as usize] += 1;
+    }
+    let entries: u64 = degree.iter().map(|&d| ((d + 1) * (d + 1)) as u64).sum();
+    if entries > MAX_PATTERN {
+        let (vertex, &degree) =
+            degree.iter().enumerate().max_by_key(|&(_, d)| d).unwrap_or((0, &0));
+        return Err(Error::Dense { vertex: vertex as u32, degree, entries });
     }
     Ok(())
 }

@@ -25,6 +25,8 @@
 
 use std::time::{Duration, Instant};
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use rig_geom::{Aabb, FastMap, KdTree, Real, Vec3, WindingNumber};
 use rig_ir::{MeshGraph, SourceMesh};
 
@@ -32,6 +34,10 @@ use rig_ir::{MeshGraph, SourceMesh};
 pub(crate) const TARGET_FACES: Real = 12_000.0;
 pub(crate) const MIN_CELLS: u32 = 48;
 pub(crate) const MAX_CELLS: u32 = 256;
+/// Winding-number tree nodes visited to decide the solid, at most: 10× what the dirtiest
+/// dev meshes need (cat with holes: 2.4 million), about 2 s on one core. A 30,000-gon
+/// cut into a strip of slivers needs 200 million.
+pub(crate) const MAX_WINDING_WORK: u64 = 25_000_000;
 /// Cells of empty margin around the mesh.
 const PAD: usize = 2;
 
@@ -54,6 +60,9 @@ pub(crate) enum Refused {
     Sheet,
     /// `mesh-graph` could not make a graph of the proxy.
     Graph,
+    /// Deciding the solid would take more than [`MAX_WINDING_WORK`] tree visits (a large,
+    /// nearly flat region of slivers: a huge polygon cut into a strip).
+    Costly,
 }
 
 /// Builds the watertight proxy of `g` (normalised coordinates throughout).
@@ -86,7 +95,7 @@ pub(crate) fn build(g: &MeshGraph, resolution: Option<u32>) -> Result<Watertight
     let origin = [0, 1, 2].map(|k| bbox.min[k] - PAD as Real * h);
     let mut grid = Grid { dims, solid: vec![false; dims[0] * dims[1] * dims[2]] };
 
-    fill_by_winding(&mut grid, v, tris, origin, h);
+    fill_by_winding(&mut grid, v, tris, origin, h)?;
     let by_winding = grid.solid.iter().filter(|&&s| s).count();
     mark_surface(&mut grid, v, tris, origin, h);
     fill_cavities(&mut grid);
@@ -134,7 +143,13 @@ impl Grid {
 }
 
 /// Step 2: the solid by the winding number sampled between the hits of z-rays.
-fn fill_by_winding(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3, h: Real) {
+fn fill_by_winding(
+    grid: &mut Grid,
+    v: &[Vec3],
+    tris: &[[u32; 3]],
+    origin: Vec3,
+    h: Real,
+) -> Result<(), Refused> {
     let [nx, ny, nz] = grid.dims;
     let bbox = Aabb::of_points(v);
     let (bbox_lo_z, bbox_hi_z) = (bbox.min[2], bbox.max[2]);
@@ -160,8 +175,32 @@ fn fill_by_winding(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3,
             continue;
         }
         for j in j0..=(j1 as usize).min(ny - 1) {
-            for i in i0..=(i1 as usize).min(nx - 1) {
-                let (x, y) = (col_x(i), col_y(j));
+            let y = col_y(j);
+            // The triangle's x-extent on this row (where the row's line meets its edges),
+            // so that a sliver costs its rows, not its bounding box.
+            let (mut x_lo, mut x_hi) = (Real::INFINITY, Real::NEG_INFINITY);
+            for (p, q) in [(a, b), (b, c), (c, a)] {
+                if (p[1] <= y && y <= q[1]) || (q[1] <= y && y <= p[1]) {
+                    let x = if q[1] == p[1] {
+                        x_lo = x_lo.min(p[0].min(q[0]));
+                        p[0].max(q[0])
+                    } else {
+                        p[0] + (y - p[1]) * (q[0] - p[0]) / (q[1] - p[1])
+                    };
+                    x_lo = x_lo.min(x);
+                    x_hi = x_hi.max(x);
+                }
+            }
+            if x_lo > x_hi {
+                continue;
+            }
+            let r0 = (((x_lo - origin[0]) / h - ex).ceil().max(i0 as Real)) as usize;
+            let r1 = (((x_hi - origin[0]) / h - ex).floor()).min(i1 as Real);
+            if r1 < r0 as Real {
+                continue;
+            }
+            for i in r0..=(r1 as usize).min(nx - 1) {
+                let x = col_x(i);
                 let u = ((b[0] - x) * (c[1] - y) - (c[0] - x) * (b[1] - y)) / det;
                 let w = ((c[0] - x) * (a[1] - y) - (a[0] - x) * (c[1] - y)) / det;
                 let s = 1.0 - u - w;
@@ -184,6 +223,8 @@ fn fill_by_winding(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3,
         s = e;
     }
     let wn = WindingNumber::new(v, tris);
+    let done = AtomicU64::new(0);
+    let work = &done;
     let cell_z = |k: usize| origin[2] + (k as Real + 0.5) * h;
     // The mesh's own box: beyond it a point is outside the convex hull, so |w| ≤ ½.
     let k_lo = ((bbox_lo_z - origin[2]) / h - 0.5).ceil().max(0.0) as usize;
@@ -196,7 +237,17 @@ fn fill_by_winding(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3,
             let (i, j) = (col as usize % nx, col as usize / nx);
             let (x, y) = (col_x(i), col_y(j));
             let mut stack = Vec::new();
-            let mut inside = |k: usize| wn.at([x, y, cell_z(k)], &mut stack).abs() >= 0.5;
+            // Past the budget the rest is skipped: the partial sum only grows, so the
+            // verdict is the same as if every column were done (deterministic).
+            if done.load(Ordering::Relaxed) > MAX_WINDING_WORK {
+                return Vec::new();
+            }
+            let mut work = 0;
+            let mut inside = |k: usize| {
+                let (w, visits) = wn.at_counting([x, y, cell_z(k)], &mut stack);
+                work += visits;
+                w.abs() >= 0.5
+            };
             let mut solid = Vec::new();
             // Runs of cells between the box's ends and the hits: w is continuous along each
             // run (no surface crossed), so a run is filled by its ends' verdict, and where
@@ -240,10 +291,14 @@ fn fill_by_winding(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3,
                     solid.extend(split.max(a) as u32..b as u32);
                 }
             }
+            done.fetch_add(work, Ordering::Relaxed);
             solid
         },
         &mut |_| {},
     );
+    if work.load(Ordering::Relaxed) > MAX_WINDING_WORK {
+        return Err(Refused::Costly);
+    }
     for ((col, _, _), ks) in columns.iter().zip(per_column) {
         let (i, j) = (*col as usize % nx, *col as usize / nx);
         for k in ks {
@@ -251,6 +306,7 @@ fn fill_by_winding(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3,
             grid.solid[at] = true;
         }
     }
+    Ok(())
 }
 
 /// Empty cells the grid's border cannot reach (6-connected) are cavities: filled.
@@ -293,22 +349,45 @@ fn fill_cavities(grid: &mut Grid) {
     }
 }
 
-/// Cells the surface passes through (sampled at most half a cell apart) become solid.
+/// Cells the surface passes through become solid: each triangle is halved across its
+/// longest edge until no edge is longer than half a cell, and the cells of the pieces'
+/// corners and centres are marked (work in proportion to the cells a triangle meets, also
+/// for long slivers).
 fn mark_surface(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3, h: Real) {
     let dims = grid.dims;
     let index = |p: Vec3| {
-        let c = [0, 1, 2].map(|k| (((p[k] - origin[k]) / h) as usize).min(dims[k] - 1));
+        let c = [0, 1, 2].map(|k| (((p[k] - origin[k]) / h).max(0.0) as usize).min(dims[k] - 1));
         (c[2] * dims[1] + c[1]) * dims[0] + c[0]
     };
+    let limit = 0.25 * h * h;
+    let mut stack: Vec<[Vec3; 3]> = Vec::new();
     for t in tris {
-        let [a, b, c] = t.map(|i| v[i as usize]);
-        let longest = rig_geom::dist(a, b).max(rig_geom::dist(b, c)).max(rig_geom::dist(c, a));
-        let n = ((2.0 * longest / h).ceil() as usize).clamp(1, 4096);
-        for s in 0..=n {
-            for r in 0..=(n - s) {
-                let (u, w) = (s as Real / n as Real, r as Real / n as Real);
-                let p = [0, 1, 2].map(|k| a[k] + u * (b[k] - a[k]) + w * (c[k] - a[k]));
-                grid.solid[index(p)] = true;
+        stack.push(t.map(|i| v[i as usize]));
+        while let Some([a, b, c]) = stack.pop() {
+            let edges = [rig_geom::dist2(a, b), rig_geom::dist2(b, c), rig_geom::dist2(c, a)];
+            let (k, &longest) =
+                edges.iter().enumerate().max_by(|x, y| x.1.total_cmp(y.1)).unwrap_or((0, &0.0));
+            if !(longest > limit) || !longest.is_finite() {
+                let centre = [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) / 3.0);
+                for p in [a, b, c, centre] {
+                    grid.solid[index(p)] = true;
+                }
+                continue;
+            }
+            let mid = |p: Vec3, q: Vec3| [0, 1, 2].map(|i| 0.5 * (p[i] + q[i]));
+            match k {
+                0 => {
+                    let m = mid(a, b);
+                    stack.extend([[a, m, c], [m, b, c]]);
+                }
+                1 => {
+                    let m = mid(b, c);
+                    stack.extend([[a, b, m], [a, m, c]]);
+                }
+                _ => {
+                    let m = mid(c, a);
+                    stack.extend([[a, b, m], [m, b, c]]);
+                }
             }
         }
     }

@@ -16,6 +16,9 @@ pub const MAX_BOUNDARY: f64 = 1.0;
 pub const MAX_PARTS: u64 = 8;
 /// More non-manifold edges than this.
 pub const MAX_NONMANIFOLD: u64 = 8;
+/// A vertex with more edges than this (the hub of a fan-triangulated polygon or cone):
+/// contraction's 2-ring pattern grows with the square of it.
+pub const MAX_DEGREE: usize = 256;
 
 /// The reason to contract `g` on a watertight proxy, or `None` for a clean enough mesh.
 pub fn watertight_reason(g: &MeshGraph) -> Option<String> {
@@ -29,6 +32,16 @@ pub fn watertight_reason(g: &MeshGraph) -> Option<String> {
     }
     if r.nonmanifold_edges > MAX_NONMANIFOLD {
         return Some(format!("{} non-manifold edges", r.nonmanifold_edges));
+    }
+    let mut degree = vec![0usize; g.welded.positions.len()];
+    for e in &g.edges {
+        degree[e.a as usize] += 1;
+        degree[e.b as usize] += 1;
+    }
+    if let Some((v, &d)) = degree.iter().enumerate().max_by_key(|&(_, d)| d) {
+        if d > MAX_DEGREE {
+            return Some(format!("vertex {v} has {d} edges (a fan's hub)"));
+        }
     }
     if r.boundary_edges > 0 {
         // Normalised coordinates: the diagonal is 1.

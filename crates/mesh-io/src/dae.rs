@@ -635,9 +635,8 @@ pub(crate) fn read(bytes: &[u8]) -> Result<(SourceMesh, Vec<(String, usize)>), L
             if place.mirrors() {
                 order.reverse();
             }
-            let ids: Vec<usize> = order;
-            for k in 1..ids.len().saturating_sub(1) {
-                let c = [ids[0], ids[k], ids[k + 1]].map(|i| poly[i]);
+            for t in crate::polygon_triangles(order.len()) {
+                let c = t.map(|k| poly[order[k]]);
                 mesh.triangles.push(c.map(|x| pbase + x[0]));
                 normal_corners.push(c.map(|x| nbase.wrapping_add(x[1])));
                 uv_corners.push(c.map(|x| ubase.wrapping_add(x[2])));

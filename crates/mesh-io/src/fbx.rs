@@ -2,8 +2,8 @@
 //!
 //! Every mesh the scene's nodes instance, with each node's geometry-to-world transform
 //! applied (so a Blender export's 100× unit scale and axis turn are undone the way the
-//! file says); positions per mesh in the file's order, polygons fan-triangulated as every
-//! other reader does, normals and the first UV set with their own indices. The file's up
+//! file says); positions per mesh in the file's order, polygons triangulated
+//! (`polygon_triangles`) as every other reader does, normals and the first UV set with their own indices. The file's up
 //! axis and unit (`GlobalSettings`) are declared in the mesh. Skins, blend shapes,
 //! materials and animation are ignored; external files (textures, caches) are never
 //! opened.
@@ -121,8 +121,8 @@ pub(crate) fn read(bytes: &[u8]) -> Result<(SourceMesh, Vec<(String, usize)>), L
             if place.mirrors() {
                 poly.reverse();
             }
-            for k in 1..n - 1 {
-                let c = [poly[0], poly[k], poly[k + 1]];
+            for t in crate::polygon_triangles(n) {
+                let c = t.map(|k| poly[k]);
                 let mut t = [0u32; 3];
                 for (j, &i) in c.iter().enumerate() {
                     t[j] =

@@ -2,7 +2,8 @@
 //! any size, tristrips), STL (ascii, binary), glTF 2.0 (`.glb`, `.gltf` with its buffers),
 //! COLLADA (`.dae` geometry), FBX (binary, ASCII; via ufbx), each optionally
 //! gzip-compressed (detected by magic bytes). All produce one [`SourceMesh`]: positions in the file's order and units,
-//! polygons fan-triangulated, normals and UVs with their own corner indices.
+//! polygons triangulated ([`polygon_triangles`](crate::polygon_triangles)), normals and UVs
+//! with their own corner indices.
 //!
 //! Readers never trust a size in a file: element counts are checked against the bytes
 //! actually present before anything is allocated.
@@ -417,11 +418,35 @@ pub(crate) fn drop_partial_corners(mesh: &mut SourceMesh) {
     }
 }
 
-/// Fan-triangulates polygon `poly` (indices into the mesh), appending triangles.
-pub(crate) fn fan(poly: &[u32], out: &mut Vec<[u32; 3]>) {
-    for k in 1..poly.len().saturating_sub(1) {
-        out.push([poly[0], poly[k], poly[k + 1]]);
-    }
+/// The triangles of an `n`-gon as corner numbers `0..n`, in the polygon's orientation.
+/// Triangles and quads are fans from corner 0 (`0 1 2`, `0 2 3`); larger polygons are cut
+/// as a strip that zig-zags between the two ends (`0 1 n−1`, `1 n−2 n−1`, `1 2 n−2`, …),
+/// so that no corner gets more than four triangles: a fan would give one corner n − 2 of
+/// them, and a 30,000-gon a vertex whose neighbourhood is the whole polygon.
+pub fn polygon_triangles(n: usize) -> impl Iterator<Item = [usize; 3]> {
+    let (mut made, mut l, mut r) = (0, 0, n.saturating_sub(1));
+    std::iter::from_fn(move || {
+        if n < 3 || made == n - 2 {
+            return None;
+        }
+        made += 1;
+        if n <= 4 {
+            return Some([0, made, made + 1]);
+        }
+        Some(if made % 2 == 1 {
+            l += 1;
+            [l - 1, l, r]
+        } else {
+            r -= 1;
+            [l, r, r + 1]
+        })
+    })
+}
+
+/// Triangulates polygon `poly` (indices into the mesh) by [`polygon_triangles`],
+/// appending triangles.
+pub(crate) fn triangulate(poly: &[u32], out: &mut Vec<[u32; 3]>) {
+    out.extend(polygon_triangles(poly.len()).map(|t| t.map(|k| poly[k])));
 }
 
 pub(crate) fn count_polygon(counts: &mut PolygonCounts, n: usize) {
@@ -430,5 +455,37 @@ pub(crate) fn count_polygon(counts: &mut PolygonCounts, n: usize) {
         4 => counts.quads += 1,
         n if n > 4 => counts.ngons += 1,
         _ => {}
+    }
+}
+
+#[cfg(test)]
+mod polygon_tests {
+    use super::polygon_triangles;
+
+    #[test]
+    fn polygons_are_cut_without_a_hub_and_keep_their_orientation() {
+        assert_eq!(polygon_triangles(3).collect::<Vec<_>>(), [[0, 1, 2]]);
+        assert_eq!(polygon_triangles(4).collect::<Vec<_>>(), [[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(polygon_triangles(5).collect::<Vec<_>>(), [[0, 1, 4], [1, 3, 4], [1, 2, 3]]);
+        assert_eq!(polygon_triangles(2).count(), 0);
+        for n in [5, 6, 7, 30, 30_000] {
+            let tris: Vec<[usize; 3]> = polygon_triangles(n).collect();
+            assert_eq!(tris.len(), n - 2);
+            let mut uses = vec![0; n];
+            let mut edges = std::collections::HashMap::new();
+            for t in &tris {
+                assert!(t[0] < t[1] && t[1] < t[2], "{n}: {t:?} is not in the polygon's order");
+                for k in 0..3 {
+                    uses[t[k]] += 1;
+                    *edges.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
+                }
+            }
+            assert!(uses.iter().all(|&u| (1..=4).contains(&u)), "{n}: a hub");
+            // A disc: every directed edge once, the boundary's in the polygon's direction.
+            assert!(edges.values().all(|&c| c == 1), "{n}");
+            for k in 0..n {
+                assert!(edges.contains_key(&(k, (k + 1) % n)), "{n}: boundary edge {k}");
+            }
+        }
     }
 }

@@ -4,11 +4,11 @@
 //! the elements defined (1-based; negative = relative to the elements so far; 0 is
 //! invalid), so a bad file gets a message with its line number and tobj only ever sees
 //! indices that are in range. tobj then parses with separate position/normal/uv indices,
-//! and we fan-triangulate its polygons ourselves to count quads and n-gons.
+//! and we triangulate its polygons ourselves (`polygon_triangles`: fans up to quads, strips beyond) to count quads and n-gons.
 
 use rig_ir::{PolygonCounts, SourceMesh};
 
-use crate::{count_polygon, fan, LoadError};
+use crate::{count_polygon, triangulate, LoadError};
 
 const FMT: &str = "OBJ";
 
@@ -205,16 +205,16 @@ pub(crate) fn read_objects(bytes: &[u8]) -> Result<(SourceMesh, Vec<(String, usi
             if a >= 3 {
                 poly.clear();
                 poly.extend(m.indices[at..at + a].iter().map(|&i| i + p0));
-                fan(&poly, &mut mesh.triangles);
+                triangulate(&poly, &mut mesh.triangles);
                 if all_normals {
                     poly.clear();
                     poly.extend(m.normal_indices[at..at + a].iter().map(|&i| i + n0));
-                    fan(&poly, &mut mesh.normal_corners);
+                    triangulate(&poly, &mut mesh.normal_corners);
                 }
                 if all_uvs {
                     poly.clear();
                     poly.extend(m.texcoord_indices[at..at + a].iter().map(|&i| i + t0));
-                    fan(&poly, &mut mesh.uv_corners);
+                    triangulate(&poly, &mut mesh.uv_corners);
                 }
             }
             at += a;

@@ -3,7 +3,7 @@
 
 use rig_ir::{PolygonCounts, SourceMesh};
 
-use crate::{count_polygon, fan, LoadError};
+use crate::{count_polygon, triangulate, LoadError};
 
 const FMT: &str = "OFF";
 
@@ -126,7 +126,7 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
             poly.push(i as u32);
         }
         count_polygon(&mut polygons, n);
-        fan(&poly, &mut mesh.triangles);
+        triangulate(&poly, &mut mesh.triangles);
     }
     mesh.polygons = polygons;
     Ok(mesh)

@@ -3,13 +3,13 @@
 //! `vertex` gives positions (x, y, z), and, when present, normals (nx, ny, nz) and UVs
 //! (u/v, s/t or texture_u/texture_v), which are per vertex, so their corner indices are
 //! the triangle's own. `face` lists (`vertex_indices` or `vertex_index`) of any length are
-//! fan-triangulated; `tristrips` (`-1` restarts strips) are unrolled. Other elements and
+//! triangulated (`polygon_triangles`); `tristrips` (`-1` restarts strips) are unrolled. Other elements and
 //! properties are skipped. Counts in the header are checked against the bytes present
 //! before anything is allocated.
 
 use rig_ir::{PolygonCounts, SourceMesh};
 
-use crate::{count_polygon, fan, LoadError};
+use crate::{count_polygon, triangulate, LoadError};
 
 const FMT: &str = "PLY";
 
@@ -369,7 +369,7 @@ pub(crate) fn read(bytes: &[u8]) -> Result<SourceMesh, LoadError> {
                                 }
                                 if name == "face" {
                                     count_polygon(&mut polygons, poly.len());
-                                    fan(&poly, &mut mesh.triangles);
+                                    triangulate(&poly, &mut mesh.triangles);
                                 } else {
                                     unroll_strips(&poly, &mut mesh.triangles, &mut polygons);
                                 }

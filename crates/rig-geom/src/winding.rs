@@ -126,13 +126,21 @@ impl<'a> WindingNumber<'a> {
     /// The winding number at `p` (1 inside a closed outward-oriented surface, 0 outside);
     /// `stack` is scratch space, reused across calls.
     pub fn at(&self, p: Vec3, stack: &mut Vec<u32>) -> Real {
+        self.at_counting(p, stack).0
+    }
+
+    /// [`at`](Self::at) and the tree nodes it visited (its cost: a query next to a large
+    /// flat region of slivers visits many).
+    pub fn at_counting(&self, p: Vec3, stack: &mut Vec<u32>) -> (Real, u64) {
         if self.nodes.is_empty() {
-            return 0.0;
+            return (0.0, 0);
         }
         let mut omega = 0.0;
+        let mut visits = 0;
         stack.clear();
         stack.push(0);
         while let Some(n) = stack.pop() {
+            visits += 1;
             let node = &self.nodes[n as usize];
             let d = sub(node.centre, p);
             let r = norm(d);
@@ -148,7 +156,7 @@ impl<'a> WindingNumber<'a> {
                 stack.push(node.left + 1);
             }
         }
-        omega / (4.0 * std::f64::consts::PI)
+        (omega / (4.0 * std::f64::consts::PI), visits)
     }
 }
 

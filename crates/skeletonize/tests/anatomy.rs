@@ -119,8 +119,8 @@ fn small_separate_pieces_get_no_joints() {
         let source = mesh_io::load_path(&path, None).unwrap();
         let graph = mesh_graph::run(source, &Default::default()).unwrap();
         let direct = contract::Options { proxy: contract::ProxyMode::None, ..Default::default() };
-        let s = skeletonize::run(contract::run(graph, &direct).unwrap(), &Options::default())
-            .unwrap();
+        let s =
+            skeletonize::run(contract::run(graph, &direct).unwrap(), &Options::default()).unwrap();
         let welded = &s.contracted.graph.welded;
         let small = rig_geom::small_pieces(&welded.positions, &welded.triangles);
         assert_eq!(small.len(), pieces, "{name}");

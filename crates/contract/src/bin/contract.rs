@@ -139,6 +139,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 ));
                 return;
             }
+            contract::Event::ProxyTooCostly => {
+                log.info(format_args!(
+                    "no watertight proxy: deciding its solid would take too long (large regions of sliver triangles); contracting the mesh itself"
+                ));
+                return;
+            }
             contract::Event::Iteration(p) => p,
         };
         meter = None;

@@ -4,6 +4,8 @@
 //! With `MESHRIG_REQUIRE_DATA=1` (as CI sets) a missing data set is a panic, so tests that
 //! need it fail instead of skipping.
 
+pub mod dirty;
+
 use std::path::{Path, PathBuf};
 
 /// The workspace root.

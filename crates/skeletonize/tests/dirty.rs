@@ -1,0 +1,270 @@
+//! Dirty meshes through the watertight proxy (issue 15): synthetic soups, hole-punched,
+//! cut and handled versions of dev meshes made here (`test_data::dirty`), wuson's 51
+//! parts, hands forced through the proxy, a 30,000-gon and a soup of 20,000 loose
+//! triangles. Each compares with the clean mesh's own skeleton where it can.
+
+use rig_geom::{dist, InsideTester, Real, Vec3};
+use rig_ir::{BodyKind, ProxyKind, Skeleton, SourceMesh};
+use skeletonize::Options;
+use test_data::dirty;
+
+fn dev_mesh(name: &str) -> Option<std::path::PathBuf> {
+    test_data::dev_meshes().into_iter().find(|p| p.file_name().is_some_and(|f| f == name))
+}
+
+fn clean(name: &str) -> Option<SourceMesh> {
+    Some(mesh_io::load_path(&dev_mesh(name)?, None).unwrap())
+}
+
+fn with(m: &SourceMesh, (positions, triangles): (Vec<Vec3>, Vec<[u32; 3]>)) -> SourceMesh {
+    SourceMesh { name: m.name.clone(), positions, triangles, ..Default::default() }
+}
+
+/// The pipeline to a skeleton with the weld off (so that a soup stays a soup).
+fn skeleton(m: SourceMesh, proxy: contract::ProxyMode) -> Skeleton {
+    let graph =
+        mesh_graph::run(m, &mesh_graph::Options { weld_tolerance: 0.0, ..Default::default() })
+            .unwrap();
+    let c = contract::run(graph, &contract::Options { proxy, ..Default::default() }).unwrap();
+    skeletonize::run(c, &Options::default()).unwrap()
+}
+
+fn diag(s: &Skeleton) -> Real {
+    1.0 / s.contracted.graph.normalization.scale
+}
+
+fn joint<'a>(s: &'a Skeleton, name: &str) -> Option<&'a rig_ir::Joint> {
+    s.joints.iter().find(|j| j.name == name)
+}
+
+fn leaves(s: &Skeleton) -> Vec<Vec3> {
+    let children = rig_ir::children_of(&s.joints);
+    s.joints.iter().zip(&children).filter(|(_, c)| c.is_empty()).map(|(j, _)| j.position).collect()
+}
+
+/// Where a limb reaches: the joint of `from`'s subtree farthest from it.
+fn reach(s: &Skeleton, from: &str) -> Vec3 {
+    let children = rig_ir::children_of(&s.joints);
+    let start = s.joints.iter().position(|j| j.name == from).unwrap();
+    let (mut best, mut far) = (s.joints[start].position, 0.0);
+    let mut stack = vec![start];
+    while let Some(k) = stack.pop() {
+        let d = dist(s.joints[k].position, s.joints[start].position);
+        if d > far {
+            (best, far) = (s.joints[k].position, d);
+        }
+        stack.extend(&children[k]);
+    }
+    best
+}
+
+fn on_watertight_proxy(s: &Skeleton) -> bool {
+    s.contracted.proxy.as_ref().is_some_and(|p| p.kind == ProxyKind::Watertight)
+}
+
+/// Joints outside the proxy's closed surface (user units; none may be more than 1 % of the
+/// diagonal outside — a joint on the surface of a thin part counts as inside).
+fn joints_outside_proxy(s: &Skeleton) -> usize {
+    let pg = s.contracted.proxy.as_ref().and_then(|p| p.graph.as_deref()).unwrap();
+    let inside = InsideTester::new(&pg.welded.positions, &pg.welded.triangles);
+    let tree = rig_geom::KdTree::new(&pg.welded.positions);
+    s.joints
+        .iter()
+        .filter(|j| {
+            let p = pg.normalization.to_normalized(j.position);
+            let near = tree.nearest(p).map_or(Real::INFINITY, |(_, d2)| d2.sqrt());
+            !inside.contains(p) && near > 0.01
+        })
+        .count()
+}
+
+/// smpl_man as a soup, with 5 % of its triangles gone in holes, cut into 40 pieces, and
+/// with a handle: each is a biped whose limbs end where the clean mesh's do — each arm's
+/// reach (its subtree's joint farthest from the shoulder) and the toes within 3 % of the
+/// diagonal, the head's end within 6 % (on the proxy, half a cell fatter and without
+/// fingers, it sits lower in the skull) — with no loop cut. (Joints inside a chain are
+/// placed by the names' alignment and move more: the knees by up to 14 %.) The first
+/// three go through the watertight proxy; the handle (a clean genus-1 mesh) does not, and
+/// its tiny loop is collapsed, not cut.
+#[test]
+fn dirty_humans_keep_the_clean_limbs() {
+    let Some(m) = clean("smpl_man.obj") else { return };
+    let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+    let d = diag(&reference);
+    let belly = {
+        let b = rig_geom::Aabb::of_points(&m.positions);
+        [0.5 * (b.min[0] + b.max[0]), b.min[1] + 0.6 * (b.max[1] - b.min[1]), b.max[2]]
+    };
+    let variants = [
+        ("soup", dirty::soup(&m.positions, &m.triangles, 1), true),
+        ("holes", dirty::holes(&m.positions, &m.triangles, 0.05, 2), true),
+        ("cut", dirty::cut(&m.positions, &m.triangles, 40, 3), true),
+        ("handle", dirty::handle(&m.positions, &m.triangles, belly), false),
+    ];
+    for (what, mesh, proxied) in variants {
+        let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
+        assert_eq!(on_watertight_proxy(&s), proxied, "{what}");
+        let body = s.report.body.as_ref().unwrap();
+        assert_eq!(body.kind, BodyKind::Biped, "{what}");
+        assert!(s.report.loops_cut.is_empty(), "{what}: {} loops cut", s.report.loops_cut.len());
+        let mut line = format!("smpl_man {what}: {} joints", s.joints.len());
+        let mut worst: Vec<String> = Vec::new();
+        for (name, tolerance) in
+            [("LeftToeBase", 0.03), ("RightToeBase", 0.03), ("HeadTop_End", 0.06)]
+        {
+            let (a, b) = (joint(&reference, name).unwrap(), joint(&s, name));
+            let b = b.unwrap_or_else(|| panic!("{what}: no {name}"));
+            let off = dist(a.position, b.position) / d;
+            line += &format!(", {name} {off:.3}");
+            if off > tolerance {
+                worst.push(format!("{name} is {off:.3} of the diagonal off"));
+            }
+        }
+        for (arm, hand) in [("LeftArm", "LeftHand"), ("RightArm", "RightHand")] {
+            let (a, b) = (reach(&reference, arm), reach(&s, arm));
+            let off = dist(a, b) / d;
+            line += &format!(", {hand} reach {off:.3}");
+            if off > 0.03 {
+                worst.push(format!("{hand}'s reach is {off:.3} of the diagonal off"));
+            }
+        }
+        eprintln!("{line}");
+        assert!(worst.is_empty(), "{what}: {}", worst.join("; "));
+        if proxied {
+            assert_eq!(joints_outside_proxy(&s), 0, "{what}");
+        }
+    }
+}
+
+/// The cat as a soup is the same solid as the clean cat: through the proxy both give the
+/// same leaves (within 3 % of the diagonal, same count). Cut into 40 pieces or with 5 % of
+/// its triangles in holes, it still gives one tree without loops, every joint inside the
+/// proxy, and a skeleton of a cat's size (before the cavities were filled, the holes
+/// gave 274 joints).
+#[test]
+fn dirty_cats_give_one_clean_tree() {
+    let Some(m) = clean("cat_lowres.obj") else { return };
+    let reference = skeleton(m.clone(), contract::ProxyMode::Watertight);
+    let d = diag(&reference);
+    let soup = skeleton(with(&m, dirty::soup(&m.positions, &m.triangles, 4)), Default::default());
+    assert!(on_watertight_proxy(&soup));
+    let (a, b) = (leaves(&reference), leaves(&soup));
+    assert_eq!(a.len(), b.len());
+    for p in &b {
+        let off = a.iter().map(|q| dist(*p, *q)).fold(Real::INFINITY, Real::min) / d;
+        assert!(off <= 0.03, "a soup leaf is {off:.3} of the diagonal from the clean cat's");
+    }
+    for (what, mesh) in [
+        ("cut", dirty::cut(&m.positions, &m.triangles, 40, 5)),
+        ("holes", dirty::holes(&m.positions, &m.triangles, 0.05, 6)),
+    ] {
+        let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
+        assert!(on_watertight_proxy(&s), "{what}");
+        assert!(s.report.loops_cut.is_empty(), "{what}");
+        assert_eq!(joints_outside_proxy(&s), 0, "{what}");
+        let n = s.joints.len();
+        assert!((10..=40).contains(&n), "{what}: {n} joints");
+        eprintln!("cat {what}: {n} joints, {} leaves (clean: {})", leaves(&s).len(), a.len());
+    }
+}
+
+/// Thin parts survive the proxy: hand_lowres and the WebXR hand forced through it are
+/// hands, and each fingertip of the clean mesh's skeleton has its own leaf within 10 % of
+/// the diagonal.
+#[test]
+fn hands_keep_five_fingers_through_the_proxy() {
+    let xr = test_data::shared_data().map(|d| d.join("rigged/webxr_hand_left/left.glb"));
+    let paths = [dev_mesh("hand_lowres.obj"), xr.filter(|p| p.exists())];
+    if paths.iter().any(Option::is_none) {
+        assert!(test_data::shared_data().is_none(), "a hand mesh is missing");
+        return;
+    }
+    for path in paths.into_iter().flatten() {
+        let m = mesh_io::load_path(&path, None).unwrap();
+        let direct = skeleton(m.clone(), contract::ProxyMode::None);
+        let s = skeleton(m, contract::ProxyMode::Watertight);
+        assert!(on_watertight_proxy(&s));
+        assert_eq!(s.report.body.as_ref().unwrap().kind, BodyKind::Hand, "{}", path.display());
+        let tips = leaves(&direct);
+        assert_eq!(tips.len(), 5, "{}: the clean hand", path.display());
+        let mine = leaves(&s);
+        let mut used = vec![false; mine.len()];
+        for tip in &tips {
+            let (k, off) = mine
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !used[*k])
+                .map(|(k, p)| (k, dist(*tip, *p) / diag(&s)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert!(off <= 0.10, "{}: a fingertip's nearest leaf is {off:.3} off", path.display());
+            used[k] = true;
+        }
+    }
+}
+
+/// wuson's 51 parts (tuft strands, horns, a separate belly piece) become one solid: a
+/// quadruped with four named legs, one tree, every joint inside the proxy. The flat
+/// alligator cut-out encloses no volume and is contracted as it is.
+#[test]
+fn wuson_is_one_animal_and_the_alligator_stays_a_sheet() {
+    let (Some(w), Some(a)) = (clean("wuson.obj"), clean("alligator.obj")) else { return };
+    let s = skeleton(w, contract::ProxyMode::Auto);
+    assert!(on_watertight_proxy(&s));
+    assert_eq!(s.report.body.as_ref().unwrap().kind, BodyKind::Quadruped);
+    for leg in ["LeftUpLeg", "RightUpLeg", "LeftArm", "RightArm"] {
+        assert!(joint(&s, leg).is_some(), "wuson: no {leg}");
+    }
+    assert!(s.report.loops_cut.is_empty());
+    assert_eq!(joints_outside_proxy(&s), 0);
+    let s = skeleton(a, contract::ProxyMode::Auto);
+    assert!(s.contracted.graph.report.dirty.is_some());
+    assert!(s.contracted.proxy.is_none(), "the alligator is a sheet");
+}
+
+/// A 30,000-gon (a wavy disc) and 20,000 loose random triangles rig without an abort or a
+/// huge allocation: the polygon is cut as a strip (no vertex of more than six edges; a fan
+/// gave one vertex 30,000 and `contract` asked for 4 GB), too costly to fill, so it is
+/// contracted as it is; the soup's loose triangles join their nearest joint instead of
+/// each getting one. (The disc's skeleton is poor: its strip of slivers collapses into a
+/// zig-zag of thousands of joints; a flat polygon needs remeshing, docs/limitations.md.)
+#[test]
+fn a_huge_polygon_and_a_random_soup_rig_in_a_few_joints() {
+    let n = 30_000;
+    let mut obj = String::new();
+    for k in 0..n {
+        let a = std::f64::consts::TAU * k as f64 / n as f64;
+        let r = 1.0 + 0.1 * (7.0 * a).sin();
+        obj += &format!("v {} {} {}\n", r * a.cos(), r * a.sin(), 0.05 * (3.0 * a).sin());
+    }
+    obj += "f";
+    for k in 1..=n {
+        obj += &format!(" {k}");
+    }
+    obj += "\n";
+    let m = mesh_io::load_bytes(obj.as_bytes(), "ngon", Some(mesh_io::Format::Obj), None).unwrap();
+    let s = skeleton(m, contract::ProxyMode::Auto);
+    assert!(s.contracted.proxy.is_none());
+    let g = &s.contracted.graph;
+    let mut degree = vec![0; g.welded.positions.len()];
+    for e in &g.edges {
+        degree[e.a as usize] += 1;
+        degree[e.b as usize] += 1;
+    }
+    assert!(degree.iter().all(|&d| d <= 6), "a hub of {:?} edges", degree.iter().max());
+    rig_ir::Validate::validate(&s).unwrap();
+
+    let mut rng = dirty::Rng::new(9);
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for t in 0..20_000u32 {
+        let c = [rng.unit(), rng.unit(), rng.unit()];
+        for _ in 0..3 {
+            positions.push(c.map(|x| x + 0.04 * (rng.unit() - 0.5)));
+        }
+        triangles.push([3 * t, 3 * t + 1, 3 * t + 2]);
+    }
+    let m = SourceMesh { name: "soup".into(), positions, triangles, ..Default::default() };
+    let s = skeleton(m, contract::ProxyMode::Auto);
+    assert!(s.joints.len() <= 40, "{} joints", s.joints.len());
+}

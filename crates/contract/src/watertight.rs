@@ -19,6 +19,9 @@
 //! 4. **Surface.** The faces between solid and empty cells (cuberille), their corners
 //!    relaxed as in surface nets (each towards its neighbours' mean, kept within half a
 //!    cell of its grid point, so no two meet), each quad split along its shorter diagonal.
+//! 5. **Onto the mesh.** Every proxy vertex within 1.5 cells of the user's surface moves
+//!    nine tenths of the way to its closest point there: the proxy follows the mesh, not the staircase, and is
+//!    not half a cell fatter; across holes and gaps it keeps its relaxed shape.
 //!
 //! The result goes through `mesh-graph` like any input; every welded vertex of the user's
 //! mesh is then assigned its nearest proxy vertex.
@@ -108,7 +111,8 @@ pub(crate) fn build(g: &MeshGraph, resolution: Option<u32>) -> Result<Watertight
         return Err(Refused::Sheet);
     }
     make_well_composed(&mut grid);
-    let (positions, triangles) = surface(&grid, origin, h);
+    let (mut positions, triangles) = surface(&grid, origin, h);
+    project(&mut positions, v, tris, 1.5 * h);
 
     let source = SourceMesh {
         name: "watertight proxy".into(),
@@ -391,6 +395,70 @@ fn mark_surface(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3, h:
             }
         }
     }
+}
+
+/// Step 5: each proxy vertex moves onto the user's surface where that is within `reach`
+/// (the closest point among the triangles at its 16 nearest vertices and triangle
+/// centres), so the proxy follows the mesh instead of the cells' staircase and is not a
+/// half cell fatter; across holes and gaps it keeps its relaxed position.
+fn project(positions: &mut [Vec3], v: &[Vec3], tris: &[[u32; 3]], reach: Real) {
+    // Points: the vertices, then the triangles' centres; each leads to triangles.
+    let mut points: Vec<Vec3> = v.to_vec();
+    points.extend(tris.iter().map(|t| {
+        let [a, b, c] = t.map(|i| v[i as usize]);
+        [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
+    }));
+    let mut start = vec![0u32; v.len() + 1];
+    for t in tris {
+        for &i in t {
+            start[i as usize + 1] += 1;
+        }
+    }
+    for i in 0..v.len() {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut around = vec![0u32; start[v.len()] as usize];
+    for (f, t) in tris.iter().enumerate() {
+        for &i in t {
+            around[fill[i as usize] as usize] = f as u32;
+            fill[i as usize] += 1;
+        }
+    }
+    let tree = KdTree::new(&points);
+    let moved = crate::medial::per_vertex(
+        positions.len(),
+        &|i| {
+            let p = positions[i];
+            let mut near = Vec::with_capacity(16);
+            tree.k_nearest(p, 16, &mut near);
+            let mut best = (reach * reach, p);
+            let mut consider = |f: u32| {
+                let [a, b, c] = tris[f as usize].map(|k| v[k as usize]);
+                let q = rig_geom::closest_on_triangle(p, a, b, c);
+                let d2 = rig_geom::dist2(p, q);
+                if d2 < best.0 {
+                    best = (d2, q);
+                }
+            };
+            for &(k, _) in &near {
+                let k = k as usize;
+                if k < v.len() {
+                    for &f in &around[start[k] as usize..start[k + 1] as usize] {
+                        consider(f);
+                    }
+                } else {
+                    consider((k - v.len()) as u32);
+                }
+            }
+            // A tenth of the way back keeps two vertices that project to one point (a
+            // corner of the mesh) apart: the proxy stays a manifold for `mesh-graph`.
+            let q = best.1;
+            [0, 1, 2].map(|k| q[k] + 0.1 * (p[k] - q[k]))
+        },
+        &mut |_| {},
+    );
+    positions.copy_from_slice(&moved);
 }
 
 /// Step 3: adds cells until no critical configuration is left.

@@ -170,6 +170,7 @@ fn name_of(role: Role, scheme: Scheme, kind: BodyKind) -> String {
 
 /// The joint tree as an undirected graph the naming can edit (merge, split, re-root),
 /// positions normalised.
+#[derive(Clone)]
 struct Tree<'a> {
     /// The welded vertices (normalised).
     orig: &'a [Vec3],
@@ -1159,32 +1160,51 @@ pub(crate) fn name_skeleton(
             }
         }
     }
-    let mut best: Option<Body> = None;
-    for (i, &u) in ups.iter().enumerate() {
-        let lateral = plane.map(|p| p.normal).filter(|n| dot(*n, u).abs() < 0.3);
-        for kind in [BodyKind::Biped, BodyKind::Quadruped] {
-            let wanted = match choice {
-                KindChoice::Auto => true,
-                KindChoice::Biped => kind == BodyKind::Biped,
-                KindChoice::Quadruped => kind == BodyKind::Quadruped,
-                KindChoice::None => false,
-            };
-            if !wanted {
-                continue;
-            }
-            let body = match kind {
-                BodyKind::Biped => classify_biped(&tree, orig, u, lateral),
-                _ => classify_quadruped(&tree, orig, u, lateral),
-            };
-            if let Some(b) = body {
-                if best.as_ref().is_none_or(|x| b.confidence > x.confidence) {
-                    best = Some(b);
+    let search = |tree: &Tree| {
+        let mut best: Option<Body> = None;
+        for (i, &u) in ups.iter().enumerate() {
+            let lateral = plane.map(|p| p.normal).filter(|n| dot(*n, u).abs() < 0.3);
+            for kind in [BodyKind::Biped, BodyKind::Quadruped] {
+                let wanted = match choice {
+                    KindChoice::Auto => true,
+                    KindChoice::Biped => kind == BodyKind::Biped,
+                    KindChoice::Quadruped => kind == BodyKind::Quadruped,
+                    KindChoice::None => false,
+                };
+                if !wanted {
+                    continue;
+                }
+                let body = match kind {
+                    BodyKind::Biped => classify_biped(tree, orig, u, lateral),
+                    _ => classify_quadruped(tree, orig, u, lateral),
+                };
+                if let Some(b) = body {
+                    if best.as_ref().is_none_or(|x| b.confidence > x.confidence) {
+                        best = Some(b);
+                    }
                 }
             }
+            // The given up direction wins when it fits well enough.
+            if i == 0 && best.as_ref().is_some_and(|b| b.confidence >= MIN_CONFIDENCE) {
+                break;
+            }
         }
-        // The given up direction wins when it fits well enough.
-        if i == 0 && best.as_ref().is_some_and(|b| b.confidence >= MIN_CONFIDENCE) {
-            break;
+        best
+    };
+    let mut tree = tree;
+    let mut best = search(&tree);
+    // Two branchings a short bone apart (the arms off two neighbouring spine joints, the
+    // legs off two joints of the pelvis) are one junction to an animator: when the tree as
+    // it is fits no body, they are merged and the search runs again.
+    if best.as_ref().is_none_or(|b| b.confidence < MIN_CONFIDENCE) {
+        let mut merged = tree.clone();
+        if merge_close_junctions(&mut merged, JUNCTION_GAP) > 0 {
+            if let Some(b) = search(&merged) {
+                if best.as_ref().is_none_or(|x| b.confidence > x.confidence) {
+                    best = Some(b);
+                    tree = merged;
+                }
+            }
         }
     }
     let forced = choice != KindChoice::Auto;
@@ -1199,6 +1219,30 @@ pub(crate) fn name_skeleton(
         }
     };
     Ok(apply(tree, body, norm, scheme, plane))
+}
+
+/// Branchings at most this far apart (normalised: a fraction of the diagonal) count as
+/// one junction when the tree as it is fits no body.
+const JUNCTION_GAP: Real = 0.05;
+
+/// Merges every pair of neighbouring branchings (three or more neighbours each) at most
+/// `gap` apart, the one with fewer vertices into the other; returns how many merged.
+fn merge_close_junctions(tree: &mut Tree, gap: Real) -> usize {
+    let mut merged = 0;
+    loop {
+        let pair = (0..tree.len())
+            .filter(|&x| !tree.removed[x] && tree.adj[x].len() >= 3)
+            .flat_map(|x| tree.adj[x].iter().map(move |&y| (x, y)))
+            .filter(|&(x, y)| x < y && tree.adj[y].len() >= 3)
+            .map(|(x, y)| (x, y, dist(tree.pos[x], tree.pos[y])))
+            .filter(|&(_, _, d)| d <= gap)
+            .min_by(|a, b| a.2.total_cmp(&b.2).then((a.0, a.1).cmp(&(b.0, b.1))));
+        let Some((x, y, _)) = pair else { return merged };
+        let (from, into) =
+            if tree.vertices[x].len() < tree.vertices[y].len() { (x, y) } else { (y, x) };
+        tree.merge(from, into);
+        merged += 1;
+    }
 }
 
 /// `joints` as they are, with a report of their kind (not named) and the up axis `up`.

@@ -419,10 +419,11 @@ pub(crate) fn drop_partial_corners(mesh: &mut SourceMesh) {
 }
 
 /// The triangles of an `n`-gon as corner numbers `0..n`, in the polygon's orientation.
-/// Triangles and quads are fans from corner 0 (`0 1 2`, `0 2 3`); larger polygons are cut
-/// as a strip that zig-zags between the two ends (`0 1 n−1`, `1 n−2 n−1`, `1 2 n−2`, …),
-/// so that no corner gets more than four triangles: a fan would give one corner n − 2 of
-/// them, and a 30,000-gon a vertex whose neighbourhood is the whole polygon.
+/// Polygons of up to [`MAX_FAN`] corners are fans from corner 0 (`0 1 2`, `0 2 3`, …);
+/// larger ones are cut as a strip that zig-zags between the two ends (`0 1 n−1`,
+/// `1 n−2 n−1`, `1 2 n−2`, …), so that no corner gets more than four triangles: a fan
+/// would give one corner n − 2 of them, and a 30,000-gon a vertex whose neighbourhood is
+/// the whole polygon.
 pub fn polygon_triangles(n: usize) -> impl Iterator<Item = [usize; 3]> {
     let (mut made, mut l, mut r) = (0, 0, n.saturating_sub(1));
     std::iter::from_fn(move || {
@@ -430,7 +431,7 @@ pub fn polygon_triangles(n: usize) -> impl Iterator<Item = [usize; 3]> {
             return None;
         }
         made += 1;
-        if n <= 4 {
+        if n <= MAX_FAN {
             return Some([0, made, made + 1]);
         }
         Some(if made % 2 == 1 {
@@ -442,6 +443,11 @@ pub fn polygon_triangles(n: usize) -> impl Iterator<Item = [usize; 3]> {
         })
     })
 }
+
+/// The largest polygon cut as a fan (its first corner gets at most six triangles): the
+/// dev meshes' n-gons (spot's control mesh: 16 pentagons and hexagons) keep the
+/// triangulation every reader used before.
+pub const MAX_FAN: usize = 8;
 
 /// Triangulates polygon `poly` (indices into the mesh) by [`polygon_triangles`],
 /// appending triangles.
@@ -466,9 +472,13 @@ mod polygon_tests {
     fn polygons_are_cut_without_a_hub_and_keep_their_orientation() {
         assert_eq!(polygon_triangles(3).collect::<Vec<_>>(), [[0, 1, 2]]);
         assert_eq!(polygon_triangles(4).collect::<Vec<_>>(), [[0, 1, 2], [0, 2, 3]]);
-        assert_eq!(polygon_triangles(5).collect::<Vec<_>>(), [[0, 1, 4], [1, 3, 4], [1, 2, 3]]);
+        assert_eq!(polygon_triangles(5).collect::<Vec<_>>(), [[0, 1, 2], [0, 2, 3], [0, 3, 4]]);
+        assert_eq!(
+            polygon_triangles(9).take(3).collect::<Vec<_>>(),
+            [[0, 1, 8], [1, 7, 8], [1, 2, 7]]
+        );
         assert_eq!(polygon_triangles(2).count(), 0);
-        for n in [5, 6, 7, 30, 30_000] {
+        for n in [5, 6, 8, 9, 10, 30, 30_000] {
             let tris: Vec<[usize; 3]> = polygon_triangles(n).collect();
             assert_eq!(tris.len(), n - 2);
             let mut uses = vec![0; n];
@@ -480,7 +490,8 @@ mod polygon_tests {
                     *edges.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
                 }
             }
-            assert!(uses.iter().all(|&u| (1..=4).contains(&u)), "{n}: a hub");
+            let most = if n <= super::MAX_FAN { n - 2 } else { 4 };
+            assert!(uses.iter().all(|&u| (1..=most).contains(&u)), "{n}: a hub");
             // A disc: every directed edge once, the boundary's in the polygon's direction.
             assert!(edges.values().all(|&c| c == 1), "{n}");
             for k in 0..n {

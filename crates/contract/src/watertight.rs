@@ -37,10 +37,13 @@ use rig_ir::{MeshGraph, SourceMesh};
 pub(crate) const TARGET_FACES: Real = 12_000.0;
 pub(crate) const MIN_CELLS: u32 = 48;
 pub(crate) const MAX_CELLS: u32 = 256;
-/// Winding-number tree nodes visited to decide the solid, at most: 10× what the dirtiest
-/// dev meshes need (cat with holes: 2.4 million), about 2 s on one core. A 30,000-gon
-/// cut into a strip of slivers needs 200 million.
-pub(crate) const MAX_WINDING_WORK: u64 = 25_000_000;
+/// Winding-number tree nodes visited to decide the solid, at most this many per run of
+/// cells (each run costs two queries and a few for bisection), and never less than
+/// [`MIN_WINDING_WORK`]: the dev meshes and their dirty variants need 270–340 per run (at
+/// the default resolution and at 256 cells); a 30,000-gon cut into a strip of slivers
+/// needs about 8,000 (every sliver is near every query), 200 million in all.
+pub(crate) const MAX_WINDING_WORK_PER_RUN: u64 = 2_000;
+pub(crate) const MIN_WINDING_WORK: u64 = 5_000_000;
 /// Cells of empty margin around the mesh.
 const PAD: usize = 2;
 
@@ -63,8 +66,9 @@ pub(crate) enum Refused {
     Sheet,
     /// `mesh-graph` could not make a graph of the proxy.
     Graph,
-    /// Deciding the solid would take more than [`MAX_WINDING_WORK`] tree visits (a large,
-    /// nearly flat region of slivers: a huge polygon cut into a strip).
+    /// Deciding the solid would take more than [`MAX_WINDING_WORK_PER_RUN`] tree visits
+    /// per run of cells (a large, nearly flat region of slivers: a huge polygon cut into a
+    /// strip).
     Costly,
 }
 
@@ -227,6 +231,8 @@ fn fill_by_winding(
         s = e;
     }
     let wn = WindingNumber::new(v, tris);
+    let runs = (hits.len() + columns.len()) as u64;
+    let budget = (MAX_WINDING_WORK_PER_RUN * runs).max(MIN_WINDING_WORK);
     let done = AtomicU64::new(0);
     let work = &done;
     let cell_z = |k: usize| origin[2] + (k as Real + 0.5) * h;
@@ -243,7 +249,7 @@ fn fill_by_winding(
             let mut stack = Vec::new();
             // Past the budget the rest is skipped: the partial sum only grows, so the
             // verdict is the same as if every column were done (deterministic).
-            if done.load(Ordering::Relaxed) > MAX_WINDING_WORK {
+            if done.load(Ordering::Relaxed) > budget {
                 return Vec::new();
             }
             let mut work = 0;
@@ -300,7 +306,7 @@ fn fill_by_winding(
         },
         &mut |_| {},
     );
-    if work.load(Ordering::Relaxed) > MAX_WINDING_WORK {
+    if work.load(Ordering::Relaxed) > budget {
         return Err(Refused::Costly);
     }
     for ((col, _, _), ks) in columns.iter().zip(per_column) {

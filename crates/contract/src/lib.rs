@@ -192,7 +192,8 @@ pub fn run_reporting(
             Ok(w) => {
                 progress(Event::Proxy(ProxyKind::Watertight));
                 let (vertex_of, cells, build) = (w.vertex_of, w.cells, w.build.as_secs_f64());
-                let meta = (ProxyKind::Watertight, reason, cells, build);
+                let reason = if w.inflated { format!("{reason}; flat: inflated") } else { reason };
+                let meta = (ProxyKind::Watertight, reason, cells, w.inflated, build);
                 return on_proxy(graph, w.graph, vertex_of, meta, options, progress);
             }
             Err(watertight::Refused::Sheet) => progress(Event::NoSolid),
@@ -211,7 +212,7 @@ pub fn run_reporting(
         if let Some((pg, vertex_of)) = proxy::build(&graph, options.proxy_vertices) {
             let build = start.elapsed().as_secs_f64();
             let reason = format!("more than {} vertices", options.proxy_above);
-            let meta = (ProxyKind::Cluster, reason, 0, build);
+            let meta = (ProxyKind::Cluster, reason, 0, false, build);
             return on_proxy(graph, pg, vertex_of, meta, options, progress);
         }
     }
@@ -230,12 +231,13 @@ pub fn run_reporting(
 
 /// Contracts the proxy `pg` (built in `graph`'s normalised frame; `vertex_of` maps every
 /// welded vertex to a proxy vertex) and maps the result back; `meta` is the proxy's kind,
-/// the reason for it, its grid's cells and its build time in seconds.
+/// the reason for it, its grid's cells, whether it was inflated and its build time in
+/// seconds.
 fn on_proxy(
     graph: MeshGraph,
     pg: MeshGraph,
     vertex_of: Vec<u32>,
-    (kind, reason, cells, build_seconds): (ProxyKind, String, u32, Real),
+    (kind, reason, cells, inflated, build_seconds): (ProxyKind, String, u32, bool, Real),
     options: &Options,
     progress: &mut dyn FnMut(Event<'_>),
 ) -> Result<Contracted, Error> {
@@ -257,6 +259,7 @@ fn on_proxy(
         kind,
         reason,
         cells,
+        inflated,
         build_seconds,
         vertex_of,
         contracted: core.positions.iter().map(|&p| pn.to_user(p)).collect(),

@@ -23,6 +23,12 @@
 //!    nine tenths of the way to its closest point there: the proxy follows the mesh, not the staircase, and is
 //!    not half a cell fatter; across holes and gaps it keeps its relaxed shape.
 //!
+//! A sheet — too few cells inside by the winding number — is refused, unless it is flat
+//! (within 1 % of the diagonal of an axis plane) with an outline that is not convex (a
+//! cut-out with legs): then the outline is inflated into a pillow as thick as twice each
+//! point's depth inside the outline (step 5 is skipped:
+//! it would flatten the pillow again).
+//!
 //! The result goes through `mesh-graph` like any input; every welded vertex of the user's
 //! mesh is then assigned its nearest proxy vertex.
 
@@ -44,6 +50,12 @@ pub(crate) const MAX_CELLS: u32 = 256;
 /// needs about 8,000 (every sliver is near every query), 200 million in all.
 pub(crate) const MAX_WINDING_WORK_PER_RUN: u64 = 2_000;
 pub(crate) const MIN_WINDING_WORK: u64 = 5_000_000;
+/// A sheet whose extent along one axis is at most this (normalised: a fraction of the
+/// diagonal) is flat, and is inflated rather than refused.
+pub(crate) const FLAT: Real = 0.01;
+/// A flat outline covering more than this fraction of its convex hull has no limbs
+/// (simpleskin's strip: 1.0; the alligator: 0.69).
+pub(crate) const MAX_SOLIDITY: Real = 0.85;
 /// Cells of empty margin around the mesh.
 const PAD: usize = 2;
 
@@ -54,6 +66,8 @@ pub(crate) struct Watertight {
     pub vertex_of: Vec<u32>,
     /// Cells along the longest side.
     pub cells: u32,
+    /// A flat cut-out inflated into a pillow.
+    pub inflated: bool,
     pub build: Duration,
 }
 
@@ -111,12 +125,25 @@ pub(crate) fn build(g: &MeshGraph, resolution: Option<u32>) -> Result<Watertight
     // cell by the winding number; its proxy would be a slab one or two cells thick, which
     // contracts to its mid-plane and no further. Every closed dev mesh and its dirty
     // variants have 75–90 % of their cells by the winding number.
+    // A flat one (every vertex within 1 % of the diagonal of one axis plane: a cut-out,
+    // a sprite) is inflated instead: the deeper inside its outline, the thicker.
+    let mut origin = origin;
+    let mut inflated = false;
     if (by_winding as f64) < 0.25 * with_surface as f64 {
-        return Err(Refused::Sheet);
+        let axis = (0..3).min_by(|&a, &b| ext[a].total_cmp(&ext[b])).unwrap_or(2);
+        // A convex outline (a strip, a card) has nothing to rig that its own surface does
+        // not show: it is contracted as it is. One with limbs is inflated.
+        if ext[axis] > FLAT || solidity(&grid, axis) > MAX_SOLIDITY {
+            return Err(Refused::Sheet);
+        }
+        (grid, origin) = inflate(&grid, origin, h, axis, 0.5 * (bbox.min[axis] + bbox.max[axis]));
+        inflated = true;
     }
     make_well_composed(&mut grid);
     let (mut positions, triangles) = surface(&grid, origin, h);
-    project(&mut positions, v, tris, 1.5 * h);
+    if !inflated {
+        project(&mut positions, v, tris, 1.5 * h);
+    }
 
     let source = SourceMesh {
         name: "watertight proxy".into(),
@@ -135,7 +162,7 @@ pub(crate) fn build(g: &MeshGraph, resolution: Option<u32>) -> Result<Watertight
         &|i| tree.nearest(v[i]).map_or(0, |(q, _)| q),
         &mut |_| {},
     );
-    Ok(Watertight { graph: pg, vertex_of, cells, build: start.elapsed() })
+    Ok(Watertight { graph: pg, vertex_of, cells, inflated, build: start.elapsed() })
 }
 
 struct Grid {
@@ -317,6 +344,137 @@ fn fill_by_winding(
         }
     }
     Ok(())
+}
+
+/// The area of a flat sheet's outline (its cells seen along `axis`) over its convex
+/// hull's (monotone chain over the cells' corners).
+fn solidity(grid: &Grid, axis: usize) -> Real {
+    let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
+    let (nb, nc, na) = (grid.dims[b], grid.dims[c], grid.dims[axis]);
+    let mut cells = 0usize;
+    let mut corners: Vec<(i64, i64)> = Vec::new();
+    for ic in 0..nc {
+        for ib in 0..nb {
+            let filled = (0..na).any(|ia| {
+                let mut i = [0; 3];
+                (i[axis], i[b], i[c]) = (ia, ib, ic);
+                grid.solid[grid.at(i[0], i[1], i[2])]
+            });
+            if filled {
+                cells += 1;
+                let (x, y) = (ib as i64, ic as i64);
+                corners.extend([(x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1)]);
+            }
+        }
+    }
+    corners.sort_unstable();
+    corners.dedup();
+    if corners.len() < 3 {
+        return 1.0;
+    }
+    let turn = |o: (i64, i64), a: (i64, i64), b: (i64, i64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(i64, i64)> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let points: Vec<(i64, i64)> =
+            if pass == 0 { corners.clone() } else { corners.iter().rev().copied().collect() };
+        for p in points {
+            while hull.len() >= start + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    let twice: i64 = (0..hull.len())
+        .map(|i| {
+            let (p, q) = (hull[i], hull[(i + 1) % hull.len()]);
+            p.0 * q.1 - q.0 * p.1
+        })
+        .sum();
+    let hull_area = twice.abs() as Real / 2.0;
+    if hull_area > 0.0 {
+        cells as Real / hull_area
+    } else {
+        1.0
+    }
+}
+
+/// A flat sheet's cells (a layer or two across `axis`, at `plane`) as a pillow: its
+/// outline in the other two axes, each column as thick as twice its depth inside the
+/// outline (a chamfer distance transform, cells of 1 and √2). Contraction flattens it
+/// to an even two-sided sheet at once, whose collapse finds the outline's limbs: the
+/// alligator's two legs get chains (a round profile, 2 √(d (2R − d)) in a limb of
+/// half-width R, swallowed its front leg into the fatter body). Returns
+/// the new grid (deeper along `axis`) and its origin.
+fn inflate(grid: &Grid, origin: Vec3, h: Real, axis: usize, plane: Real) -> (Grid, Vec3) {
+    let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
+    let (nb, nc, na) = (grid.dims[b], grid.dims[c], grid.dims[axis]);
+    let at = |ib: usize, ic: usize, ia: usize| {
+        let mut i = [0; 3];
+        (i[axis], i[b], i[c]) = (ia, ib, ic);
+        grid.at(i[0], i[1], i[2])
+    };
+    let mut depth = vec![0.0_f64; nb * nc];
+    for ic in 0..nc {
+        for ib in 0..nb {
+            if (0..na).any(|ia| grid.solid[at(ib, ic, ia)]) {
+                depth[ic * nb + ib] = Real::INFINITY;
+            }
+        }
+    }
+    let diagonal = std::f64::consts::SQRT_2;
+    for pass in 0..2 {
+        let order: Vec<usize> =
+            if pass == 0 { (0..nb * nc).collect() } else { (0..nb * nc).rev().collect() };
+        for k in order {
+            if depth[k] == 0.0 {
+                continue;
+            }
+            let (ib, ic) = ((k % nb) as isize, (k / nb) as isize);
+            let s: isize = if pass == 0 { -1 } else { 1 };
+            let mut best = depth[k];
+            for (db, dc, w) in [(s, 0, 1.0), (0, s, 1.0), (s, s, diagonal), (-s, s, diagonal)] {
+                let (jb, jc) = (ib + db, ic + dc);
+                let d = if jb < 0 || jc < 0 || jb >= nb as isize || jc >= nc as isize {
+                    0.0
+                } else {
+                    depth[jc as usize * nb + jb as usize]
+                };
+                best = best.min(d + w);
+            }
+            depth[k] = best;
+        }
+    }
+    let deepest = depth.iter().copied().filter(|d| d.is_finite()).fold(0.0, Real::max);
+    let half = deepest.ceil() as usize + 1 + PAD;
+    let mut dims = grid.dims;
+    dims[axis] = 2 * half + 1;
+    let mut new_origin = origin;
+    new_origin[axis] = plane - (half as Real + 0.5) * h;
+    let mut out = Grid { dims, solid: vec![false; dims[0] * dims[1] * dims[2]] };
+    for ic in 0..nc {
+        for ib in 0..nb {
+            let d = depth[ic * nb + ib];
+            if d == 0.0 {
+                continue;
+            }
+            let reach = (d - 0.5).max(0.0);
+            for ia in 0..dims[axis] {
+                if (ia as Real - half as Real).abs() <= reach {
+                    let mut i = [0; 3];
+                    (i[axis], i[b], i[c]) = (ia, ib, ic);
+                    let k = out.at(i[0], i[1], i[2]);
+                    out.solid[k] = true;
+                }
+            }
+        }
+    }
+    (out, new_origin)
 }
 
 /// Empty cells the grid's border cannot reach (6-connected) are cavities: filled.

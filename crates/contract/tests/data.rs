@@ -61,7 +61,10 @@ fn every_dev_mesh_contracts_finitely_inside_and_keeps_its_extent() {
         if c.iterations.len() > 20 {
             failures.push(format!("{name}: {} iterations", c.iterations.len()));
         }
-        if !(last.area_ratio < 1.0) {
+        // An inflated cut-out's proxy flattens to a two-sided sheet at once (the alligator:
+        // area 1.2 of the pillow's); only its collapse finds the limbs.
+        let inflated = c.proxy.as_ref().is_some_and(|p| p.inflated);
+        if !(last.area_ratio < 1.0) && !inflated {
             failures.push(format!("{name}: area ratio {:.3} after contraction", last.area_ratio));
         }
         if closed && inside < 0.95 {

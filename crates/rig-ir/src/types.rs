@@ -256,6 +256,8 @@ pub struct ContractionProxy {
     pub reason: String,
     /// Watertight: cells of the voxel grid along the longest side; 0 for a cluster proxy.
     pub cells: u32,
+    /// Watertight: a flat cut-out, inflated into a pillow before its surface was taken.
+    pub inflated: bool,
     /// Time to build the proxy, in seconds.
     pub build_seconds: Real,
     /// For every welded vertex, the proxy vertex it was clustered into or is nearest to

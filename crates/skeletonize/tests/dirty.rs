@@ -228,9 +228,11 @@ fn hands_keep_five_fingers_through_the_proxy() {
 
 /// wuson's 51 parts (tuft strands, horns, a separate belly piece) become one solid: a
 /// quadruped with four named legs, one tree, every joint inside the proxy. The flat
-/// alligator cut-out encloses no volume and is contracted as it is.
+/// alligator cut-out is inflated into a pillow: both its legs get a chain of their own
+/// (before: no legs), reaching the bottom fifth of its height. simpleskin's flat strip has
+/// a convex outline and is contracted as it is.
 #[test]
-fn wuson_is_one_animal_and_the_alligator_stays_a_sheet() {
+fn wuson_is_one_animal_and_the_alligator_gets_its_legs() {
     let (Some(w), Some(a)) = (clean("wuson.obj"), clean("alligator.obj")) else { return };
     let s = skeleton(w, contract::ProxyMode::Auto);
     assert!(on_watertight_proxy(&s));
@@ -240,9 +242,34 @@ fn wuson_is_one_animal_and_the_alligator_stays_a_sheet() {
     }
     assert!(s.report.loops_cut.is_empty());
     assert_eq!(joints_outside_proxy(&s), 0);
+
+    let bbox = rig_geom::Aabb::of_points(&a.positions);
     let s = skeleton(a, contract::ProxyMode::Auto);
-    assert!(s.contracted.graph.report.dirty.is_some());
-    assert!(s.contracted.proxy.is_none(), "the alligator is a sheet");
+    assert!(on_watertight_proxy(&s), "the alligator is inflated");
+    let low = bbox.min[1] + 0.2 * (bbox.max[1] - bbox.min[1]);
+    let children = rig_ir::children_of(&s.joints);
+    let feet: Vec<usize> = (0..s.joints.len())
+        .filter(|&k| children[k].is_empty() && s.joints[k].position[1] <= low)
+        .collect();
+    assert!(feet.len() >= 2, "alligator: {} feet", feet.len());
+    for &f in &feet {
+        // A chain: the foot's parent is not the branching it hangs from.
+        let p = s.joints[f].parent.unwrap() as usize;
+        assert!(children[p].len() == 1, "alligator: a foot straight off the body");
+    }
+    assert!(feet.windows(2).all(|w| {
+        (s.joints[w[0]].position[0] - s.joints[w[1]].position[0]).abs()
+            > 0.1 * (bbox.max[0] - bbox.min[0])
+    }));
+
+    let Some(strip) = test_data::shared_data()
+        .map(|d| d.join("rigged/simpleskin/simpleskin_bind.obj"))
+        .filter(|p| p.exists())
+    else {
+        return;
+    };
+    let s = skeleton(mesh_io::load_path(&strip, None).unwrap(), contract::ProxyMode::Auto);
+    assert!(s.contracted.proxy.is_none(), "simpleskin is a convex strip");
 }
 
 /// A 30,000-gon (a wavy disc) and 20,000 loose random triangles rig without an abort or a

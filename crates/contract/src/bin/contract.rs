@@ -174,10 +174,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
     if let Some(px) = &out.proxy {
         if px.kind == rig_ir::ProxyKind::Watertight {
             log.info(format_args!(
-                "watertight proxy: {} vertices, {} triangles from {} cells along the longest side, built in {:.2} s",
+                "watertight proxy: {} vertices, {} triangles from {} cells along the longest side{}, built in {:.2} s",
                 px.rest.len(),
                 px.triangles.len(),
                 px.cells,
+                if px.inflated { " (a flat cut-out, inflated)" } else { "" },
                 px.build_seconds
             ));
         }

@@ -25,7 +25,8 @@ pub fn run(quick: bool) -> Result<(), String> {
         .iter()
         .map(|m| root().join("fixtures").join(m))
         .collect();
-    for m in ["armadillo_29k.obj", "koala_100k.obj", "koala_1600k_subdiv.ply.gz"] {
+    // wuson (51 parts) times the watertight proxy; the others are clean.
+    for m in ["wuson.obj", "armadillo_29k.obj", "koala_100k.obj", "koala_1600k_subdiv.ply.gz"] {
         let p = data.join("meshes").join(m);
         if p.is_file() {
             meshes.push(p);

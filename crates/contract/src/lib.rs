@@ -543,8 +543,8 @@ pub fn check_options(o: &Options) -> Result<(), Error> {
     if o.max_iterations == 0 {
         return bad("max-iterations", 0.0, "must be at least 1");
     }
-    if let Some(r) = o.proxy_resolution.filter(|r| !(16..=1024).contains(r)) {
-        return bad("proxy-resolution", r as Real, "must be in 16..=1024");
+    if let Some(r) = o.proxy_resolution.filter(|r| !(16..=512).contains(r)) {
+        return bad("proxy-resolution", r as Real, "must be in 16..=512");
     }
     if o.proxy_above > 0 && o.proxy_vertices < 1000 {
         return bad("proxy-vertices", o.proxy_vertices as Real, "must be at least 1000");

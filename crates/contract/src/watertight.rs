@@ -9,9 +9,10 @@
 //!    generalised winding number w (Jacobson et al. 2013, [`rig_geom::WindingNumber`]) is
 //!    continuous along a run, so it is evaluated at a run's two end cells only: the run
 //!    takes their verdict, and where they differ the change is found by bisection. A cell
-//!    is solid where |w| ≥ ½ (so a flipped part counts as solid too). Holes, cuts and soups change w only
-//!    near them; no parity, no flood fill that a hole could leak through. Cells the surface
-//!    passes through are solid as well, so parts thinner than a cell keep a cell.
+//!    is solid where |w| ≥ ½ (so a flipped part counts as solid too). Holes, cuts and
+//!    soups change w only near them; no parity, no flood fill that a hole could leak
+//!    through. Cells the surface passes through are solid as well, so parts thinner than
+//!    a cell keep a cell, and cavities the outside cannot reach are filled.
 //! 3. **Well-composed.** Cells are added until no 2×2 square holds a diagonal pair and no
 //!    2×2×2 block holds only an antipodal pair (of solid or of empty cells): then the
 //!    boundary of the union of cells is a 2-manifold (Latecki 1997, "3D well-composed
@@ -20,21 +21,20 @@
 //!    relaxed as in surface nets (each towards its neighbours' mean, kept within half a
 //!    cell of its grid point, so no two meet), each quad split along its shorter diagonal.
 //! 5. **Onto the mesh.** Every proxy vertex within 1.5 cells of the user's surface moves
-//!    nine tenths of the way to its closest point there: the proxy follows the mesh, not the staircase, and is
-//!    not half a cell fatter; across holes and gaps it keeps its relaxed shape.
+//!    nine tenths of the way to its closest point there: the proxy follows the mesh, not
+//!    the staircase, and is not half a cell fatter; across holes and gaps it keeps its
+//!    relaxed shape.
 //!
 //! A sheet — too few cells inside by the winding number — is refused, unless it is flat
 //! (within 1 % of the diagonal of an axis plane) with an outline that is not convex (a
 //! cut-out with legs): then the outline is inflated into a pillow as thick as twice each
-//! point's depth inside the outline (step 5 is skipped:
-//! it would flatten the pillow again).
+//! point's depth inside the outline (and step 5, which would flatten it again, skipped).
 //!
 //! The result goes through `mesh-graph` like any input; every welded vertex of the user's
 //! mesh is then assigned its nearest proxy vertex.
 
-use std::time::{Duration, Instant};
-
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 use rig_geom::{Aabb, FastMap, KdTree, Real, Vec3, WindingNumber};
 use rig_ir::{MeshGraph, SourceMesh};
@@ -124,9 +124,9 @@ pub(crate) fn build(g: &MeshGraph, resolution: Option<u32>) -> Result<Watertight
     // A sheet (a flat cut-out like `alligator`, a strip like `simpleskin`) encloses no
     // cell by the winding number; its proxy would be a slab one or two cells thick, which
     // contracts to its mid-plane and no further. Every closed dev mesh and its dirty
-    // variants have 75–90 % of their cells by the winding number.
-    // A flat one (every vertex within 1 % of the diagonal of one axis plane: a cut-out,
-    // a sprite) is inflated instead: the deeper inside its outline, the thicker.
+    // variants have 75–90 % of their cells by the winding number. A flat one (every
+    // vertex within 1 % of the diagonal of one axis plane: a cut-out, a sprite) is
+    // inflated instead: the deeper inside its outline, the thicker.
     let mut origin = origin;
     let mut inflated = false;
     if (by_winding as f64) < 0.25 * with_surface as f64 {

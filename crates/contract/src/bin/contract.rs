@@ -55,7 +55,7 @@ struct Cli {
     /// Size of the clustering proxy, in vertices.
     #[arg(long, value_name = "N", default_value_t = contract::Options::default().proxy_vertices)]
     proxy_vertices: usize,
-    /// Voxel cells of the watertight proxy along the mesh's longest side (16–1024)
+    /// Voxel cells of the watertight proxy along the mesh's longest side (16–512)
     /// [default: from the surface area, for about 12,000 proxy vertices, within 48–256].
     #[arg(long, value_name = "CELLS")]
     proxy_resolution: Option<u32>,

@@ -211,7 +211,10 @@ pub fn run_reporting(
         let start = Instant::now();
         if let Some((pg, vertex_of)) = proxy::build(&graph, options.proxy_vertices) {
             let build = start.elapsed().as_secs_f64();
-            let reason = format!("more than {} vertices", options.proxy_above);
+            let reason = match options.proxy {
+                ProxyMode::Cluster => "forced (--proxy cluster)".to_string(),
+                _ => format!("more than {} vertices", options.proxy_above),
+            };
             let meta = (ProxyKind::Cluster, reason, 0, false, build);
             return on_proxy(graph, pg, vertex_of, meta, options, progress);
         }

@@ -568,10 +568,7 @@ fn mark_surface(grid: &mut Grid, v: &[Vec3], tris: &[[u32; 3]], origin: Vec3, h:
 fn project(positions: &mut [Vec3], v: &[Vec3], tris: &[[u32; 3]], reach: Real) {
     // Points: the vertices, then the triangles' centres; each leads to triangles.
     let mut points: Vec<Vec3> = v.to_vec();
-    points.extend(tris.iter().map(|t| {
-        let [a, b, c] = t.map(|i| v[i as usize]);
-        [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
-    }));
+    points.extend(rig_geom::triangle_centroids(v, tris));
     let mut start = vec![0u32; v.len() + 1];
     for t in tris {
         for &i in t {

@@ -20,6 +20,16 @@ pub const MAX_NONMANIFOLD: u64 = 8;
 /// contraction's 2-ring pattern grows with the square of it.
 pub const MAX_DEGREE: usize = 256;
 
+/// Each welded vertex's number of graph edges.
+pub fn degrees(g: &MeshGraph) -> Vec<usize> {
+    let mut degree = vec![0usize; g.welded.positions.len()];
+    for e in &g.edges {
+        degree[e.a as usize] += 1;
+        degree[e.b as usize] += 1;
+    }
+    degree
+}
+
 /// The reason to contract `g` on a watertight proxy, or `None` for a clean enough mesh.
 pub fn watertight_reason(g: &MeshGraph) -> Option<String> {
     let r = &g.report.repaired;
@@ -33,12 +43,7 @@ pub fn watertight_reason(g: &MeshGraph) -> Option<String> {
     if r.nonmanifold_edges > MAX_NONMANIFOLD {
         return Some(format!("{} non-manifold edges", r.nonmanifold_edges));
     }
-    let mut degree = vec![0usize; g.welded.positions.len()];
-    for e in &g.edges {
-        degree[e.a as usize] += 1;
-        degree[e.b as usize] += 1;
-    }
-    if let Some((v, &d)) = degree.iter().enumerate().max_by_key(|&(_, d)| d) {
+    if let Some((v, &d)) = degrees(g).iter().enumerate().max_by_key(|&(_, d)| d) {
         if d > MAX_DEGREE {
             return Some(format!("vertex {v} has {d} edges (a fan's hub)"));
         }

@@ -26,7 +26,7 @@ use rig_ir::{
     EdgeKind, GraphEdge, GraphReport, MeshGraph, Normalization, Real, SourceMesh, WeldedMesh,
 };
 
-pub use dirt::{watertight_reason, MAX_BOUNDARY, MAX_DEGREE, MAX_NONMANIFOLD, MAX_PARTS};
+pub use dirt::{degrees, watertight_reason, MAX_BOUNDARY, MAX_DEGREE, MAX_NONMANIFOLD, MAX_PARTS};
 pub use report::report_text;
 pub use topology::topology_counts;
 

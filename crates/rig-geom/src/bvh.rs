@@ -37,13 +37,7 @@ impl<'a> TriangleBvh<'a> {
             nodes: Vec::new(),
         };
         if !triangles.is_empty() {
-            let centroids: Vec<Vec3> = triangles
-                .iter()
-                .map(|t| {
-                    let [a, b, c] = t.map(|i| positions[i as usize]);
-                    [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
-                })
-                .collect();
+            let centroids = crate::triangle_centroids(positions, triangles);
             let n = triangles.len();
             bvh.nodes.reserve(2 * n / LEAF + 2);
             bvh.nodes.push(Node { bbox: Aabb::EMPTY, start: 0, end: n as u32, left: 0 });
@@ -74,12 +68,7 @@ impl<'a> TriangleBvh<'a> {
         if end - start <= LEAF {
             return None;
         }
-        let axis = cbox.widest_axis();
-        let mid = (start + end) / 2;
-        self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-            let (pa, pb) = (centroids[a as usize][axis], centroids[b as usize][axis]);
-            pa.total_cmp(&pb).then(a.cmp(&b))
-        });
+        let mid = start + crate::median_split(&mut self.order[start..end], centroids, &cbox);
         let left = self.nodes.len();
         self.nodes[node].left = left as u32;
         self.nodes.push(Node { bbox: Aabb::EMPTY, start: start as u32, end: mid as u32, left: 0 });

@@ -59,12 +59,7 @@ impl<'a> KdTree<'a> {
         if end - start <= LEAF {
             return;
         }
-        let axis = bbox.widest_axis();
-        let mid = (start + end) / 2;
-        self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-            let (pa, pb) = (pts[a as usize][axis], pts[b as usize][axis]);
-            pa.total_cmp(&pb).then(a.cmp(&b))
-        });
+        let mid = start + crate::median_split(&mut self.order[start..end], pts, &bbox);
         let left = self.nodes.len();
         self.nodes[node].left = left as u32;
         self.nodes.push(Node { bbox: Aabb::EMPTY, start: start as u32, end: mid as u32, left: 0 });

@@ -286,6 +286,30 @@ pub fn rotation_matrix(axis: Vec3, radians: Real) -> [[Real; 3]; 3] {
     ]
 }
 
+/// Each triangle's centroid.
+pub fn triangle_centroids(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
+        })
+        .collect()
+}
+
+/// Splits `order` (indices into `points`, whose box is `bbox`) at its middle along the
+/// box's widest axis, ties by index (deterministic): the tree builders' step. Returns the
+/// split position within `order`.
+pub(crate) fn median_split(order: &mut [u32], points: &[Vec3], bbox: &Aabb) -> usize {
+    let axis = bbox.widest_axis();
+    let mid = order.len() / 2;
+    order.select_nth_unstable_by(mid, |&a, &b| {
+        let (pa, pb) = (points[a as usize][axis], points[b as usize][axis]);
+        pa.total_cmp(&pb).then(a.cmp(&b))
+    });
+    mid
+}
+
 /// Axis-aligned bounding box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aabb {

@@ -51,13 +51,7 @@ impl<'a> WindingNumber<'a> {
         if n == 0 {
             return w;
         }
-        let centroids: Vec<Vec3> = triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| positions[i as usize]);
-                [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
-            })
-            .collect();
+        let centroids = crate::triangle_centroids(positions, triangles);
         w.nodes.reserve(2 * n / LEAF + 2);
         w.nodes.push(Node {
             centre: [0.0; 3],
@@ -102,12 +96,7 @@ impl<'a> WindingNumber<'a> {
         if end - start <= LEAF {
             return None;
         }
-        let axis = cbox.widest_axis();
-        let mid = (start + end) / 2;
-        self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-            let (pa, pb) = (centroids[a as usize][axis], centroids[b as usize][axis]);
-            pa.total_cmp(&pb).then(a.cmp(&b))
-        });
+        let mid = start + crate::median_split(&mut self.order[start..end], centroids, &cbox);
         let left = self.nodes.len();
         self.nodes[node].left = left as u32;
         for (s, e) in [(start, mid), (mid, end)] {

@@ -296,11 +296,7 @@ fn a_huge_polygon_and_a_random_soup_rig_in_a_few_joints() {
     let s = skeleton(m, contract::ProxyMode::Auto);
     assert!(s.contracted.proxy.is_none());
     let g = &s.contracted.graph;
-    let mut degree = vec![0; g.welded.positions.len()];
-    for e in &g.edges {
-        degree[e.a as usize] += 1;
-        degree[e.b as usize] += 1;
-    }
+    let degree = mesh_graph::degrees(g);
     assert!(degree.iter().all(|&d| d <= 6), "a hub of {:?} edges", degree.iter().max());
     rig_ir::Validate::validate(&s).unwrap();
 

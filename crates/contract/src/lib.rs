@@ -141,8 +141,9 @@ pub struct Progress<'a> {
 /// What [`run_reporting`] tells its callback.
 #[derive(Debug, Clone, Copy)]
 pub enum Event<'a> {
-    /// Contraction runs on a proxy of this kind.
-    Proxy(ProxyKind),
+    /// Contraction runs on a proxy of this kind, built in this time (kept out of the
+    /// frame, so that frames are byte-identical run to run).
+    Proxy(ProxyKind, Duration),
     /// The mesh was to get a watertight proxy, but it encloses no volume (a sheet, a
     /// flat cut-out): it is contracted as it is.
     NoSolid,
@@ -190,11 +191,14 @@ pub fn run_reporting(
     if let Some(reason) = watertight {
         match watertight::build(&graph, options.proxy_resolution) {
             Ok(w) => {
-                progress(Event::Proxy(ProxyKind::Watertight));
-                let (vertex_of, cells, build) = (w.vertex_of, w.cells, w.build.as_secs_f64());
-                let reason = if w.inflated { format!("{reason}; flat: inflated") } else { reason };
-                let meta = (ProxyKind::Watertight, reason, cells, w.inflated, build);
-                return on_proxy(graph, w.graph, vertex_of, meta, options, progress);
+                progress(Event::Proxy(ProxyKind::Watertight, w.build));
+                let info = ProxyInfo {
+                    kind: ProxyKind::Watertight,
+                    reason: if w.inflated { format!("{reason}; flat: inflated") } else { reason },
+                    cells: w.cells,
+                    inflated: w.inflated,
+                };
+                return on_proxy(graph, w.graph, w.vertex_of, info, options, progress);
             }
             Err(watertight::Refused::Sheet) => progress(Event::NoSolid),
             Err(watertight::Refused::Costly) => progress(Event::ProxyTooCostly),
@@ -207,16 +211,19 @@ pub fn run_reporting(
         ProxyMode::Watertight | ProxyMode::None => false,
     };
     if cluster && options.proxy_vertices < n {
-        progress(Event::Proxy(ProxyKind::Cluster));
         let start = Instant::now();
         if let Some((pg, vertex_of)) = proxy::build(&graph, options.proxy_vertices) {
-            let build = start.elapsed().as_secs_f64();
-            let reason = match options.proxy {
-                ProxyMode::Cluster => "forced (--proxy cluster)".to_string(),
-                _ => format!("more than {} vertices", options.proxy_above),
+            progress(Event::Proxy(ProxyKind::Cluster, start.elapsed()));
+            let info = ProxyInfo {
+                kind: ProxyKind::Cluster,
+                reason: match options.proxy {
+                    ProxyMode::Cluster => "forced (--proxy cluster)".to_string(),
+                    _ => format!("more than {} vertices", options.proxy_above),
+                },
+                cells: 0,
+                inflated: false,
             };
-            let meta = (ProxyKind::Cluster, reason, 0, false, build);
-            return on_proxy(graph, pg, vertex_of, meta, options, progress);
+            return on_proxy(graph, pg, vertex_of, info, options, progress);
         }
     }
     let closed = graph.report.repaired.boundary_edges == 0;
@@ -232,20 +239,27 @@ pub fn run_reporting(
     })
 }
 
+/// What the caller knows of a proxy: the [`ContractionProxy`] fields of the same names.
+struct ProxyInfo {
+    kind: ProxyKind,
+    reason: String,
+    cells: u32,
+    inflated: bool,
+}
+
 /// Contracts the proxy `pg` (built in `graph`'s normalised frame; `vertex_of` maps every
-/// welded vertex to a proxy vertex) and maps the result back; `meta` is the proxy's kind,
-/// the reason for it, its grid's cells, whether it was inflated and its build time in
-/// seconds.
+/// welded vertex to a proxy vertex) and maps the result back.
 fn on_proxy(
     graph: MeshGraph,
     pg: MeshGraph,
     vertex_of: Vec<u32>,
-    (kind, reason, cells, inflated, build_seconds): (ProxyKind, String, u32, bool, Real),
+    info: ProxyInfo,
     options: &Options,
     progress: &mut dyn FnMut(Event<'_>),
 ) -> Result<Contracted, Error> {
     // The watertight proxy is closed; a clustering proxy of a closed mesh may have holes
     // of its own but stands for a closed surface.
+    let ProxyInfo { kind, reason, cells, inflated } = info;
     let closed = kind == ProxyKind::Watertight || graph.report.repaired.boundary_edges == 0;
     let core = contract_graph(&pg, options, closed, progress)?;
     let pn = pg.normalization;
@@ -263,7 +277,6 @@ fn on_proxy(
         reason,
         cells,
         inflated,
-        build_seconds,
         vertex_of,
         contracted: core.positions.iter().map(|&p| pn.to_user(p)).collect(),
         rest,
@@ -563,11 +576,7 @@ const MAX_PATTERN: u64 = 64_000_000;
 /// Refuses a graph whose normal matrix would be dense around a hub vertex (a 30,000-gon
 /// fanned into one vertex asks for 900 million entries).
 fn check_density(graph: &MeshGraph) -> Result<(), Error> {
-    let mut degree = vec![0usize; graph.welded.positions.len()];
-    for e in &graph.edges {
-        degree[e.a as usize] += 1;
-        degree[e.b as usize] += 1;
-    }
+    let degree = mesh_graph::degrees(graph);
     let entries: u64 = degree.iter().map(|&d| ((d + 1) * (d + 1)) as u64).sum();
     if entries > MAX_PATTERN {
         let (vertex, &degree) =

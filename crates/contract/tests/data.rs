@@ -119,13 +119,20 @@ fn scale_and_translation_do_not_change_the_result() {
     }
 }
 
+/// Also through either proxy (the frame holds no build times).
 #[test]
 fn two_runs_give_identical_frames() {
     let path = root().join("fixtures/cat_lowres.obj");
-    let opts = contract::Options { keep_iterations: true, ..Default::default() };
+    for proxy in [contract::ProxyMode::None, contract::ProxyMode::Watertight] {
+        let opts = contract::Options { keep_iterations: true, proxy, ..Default::default() };
+        let a = rig_ir::encode_frame(&contract_file(&path, &opts)).unwrap();
+        let b = rig_ir::encode_frame(&contract_file(&path, &opts)).unwrap();
+        assert!(a == b, "{proxy:?}: frames differ");
+    }
+    let opts = contract::Options { proxy_above: 5000, proxy_vertices: 3000, ..Default::default() };
     let a = rig_ir::encode_frame(&contract_file(&path, &opts)).unwrap();
     let b = rig_ir::encode_frame(&contract_file(&path, &opts)).unwrap();
-    assert!(a == b, "frames differ");
+    assert!(a == b, "cluster: frames differ");
 }
 
 /// The proxy path, forced on the cat (7.9k vertices) with a 3000-vertex proxy: the mapped

@@ -379,12 +379,11 @@ fn contracted_summary(s: &mut String, c: &Contracted) {
     if let Some(px) = &c.proxy {
         let _ = writeln!(
             s,
-            "  contracted on a {} proxy of {} vertices ({}{}), built in {:.2} s, mapped back (statistics are the proxy's)",
+            "  contracted on a {} proxy of {} vertices ({}{}), mapped back (statistics are the proxy's)",
             px.kind.describe(),
             px.rest.len(),
             px.reason,
-            if px.cells > 0 { format!("; {} cells along the longest side", px.cells) } else { String::new() },
-            px.build_seconds
+            if px.cells > 0 { format!("; {} cells along the longest side", px.cells) } else { String::new() }
         );
     }
     if !c.kept_iterations.is_empty() {

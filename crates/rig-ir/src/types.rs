@@ -258,8 +258,6 @@ pub struct ContractionProxy {
     pub cells: u32,
     /// Watertight: a flat cut-out, inflated into a pillow before its surface was taken.
     pub inflated: bool,
-    /// Time to build the proxy, in seconds.
-    pub build_seconds: Real,
     /// For every welded vertex, the proxy vertex it was clustered into or is nearest to
     /// (`#W`).
     pub vertex_of: Vec<u32>,

@@ -110,11 +110,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
     // The proxy's volume is not tracked (its column would read 1.00 every iteration).
     let mut by_volume = graph.report.repaired.boundary_edges == 0;
     let mut said_setup = false;
+    let mut proxy_build = None;
     let mut meter = Some(log.meter("medial points (shrinking balls)"));
     let out = contract::run_reporting(graph, &options, &mut |e| {
         let p = match e {
-            contract::Event::Proxy(kind) => {
+            contract::Event::Proxy(kind, build) => {
                 by_volume = false;
+                proxy_build = Some(build);
                 match kind {
                     rig_ir::ProxyKind::Watertight => log.info(format_args!(
                         "contracting a watertight proxy: {} (--proxy none: the mesh itself)",
@@ -179,7 +181,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 px.triangles.len(),
                 px.cells,
                 if px.inflated { " (a flat cut-out, inflated)" } else { "" },
-                px.build_seconds
+                proxy_build.unwrap_or_default().as_secs_f64()
             ));
         }
     }

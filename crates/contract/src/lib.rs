@@ -125,6 +125,21 @@ pub enum Error {
     FirstStep(String),
 }
 
+/// The set-up's phases (wall time; they add up to about [`Progress::setup`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SetupPhases {
+    /// Shrinking balls: one branch-and-bound search per vertex, over the cores.
+    pub medial: Duration,
+    /// Dropping medial points outside a closed surface (its inside test: build and
+    /// queries).
+    pub inside: Duration,
+    /// The Laplacian's and the normal matrix's sparsity patterns, the fill-reducing
+    /// ordering.
+    pub pattern: Duration,
+    /// The symbolic Cholesky factorisation.
+    pub symbolic: Duration,
+}
+
 /// What a progress callback is told after each iteration.
 #[derive(Debug, Clone, Copy)]
 pub struct Progress<'a> {
@@ -134,6 +149,8 @@ pub struct Progress<'a> {
     /// The work before the first iteration: medial points (shrinking balls), the
     /// Laplacian's pattern, the symbolic analysis.
     pub setup: Duration,
+    /// The set-up by phase.
+    pub phases: SetupPhases,
     /// This iteration's numeric factorisation.
     pub factorisation: Duration,
 }
@@ -360,14 +377,18 @@ fn contract_graph(
         by_volume,
     };
 
+    let mut phases = SetupPhases::default();
     let medial = if params.medial_weight > 0.0 {
         // Normals point outward for a positively oriented closed mesh.
         let sign = if signed_vol0 < 0.0 { -1.0 } else { 1.0 };
+        let t = Instant::now();
         let mut m =
             medial::medial_points(&v0, tris, sign, &mut |f| progress(Event::MedialPoints(f)));
+        phases.medial = t.elapsed();
         if closed {
             // A medial point outside a closed surface comes from a bad normal (folds,
             // non-manifold spots): such a vertex gets no medial target.
+            let t = Instant::now();
             let tester = rig_geom::InsideTester::new(&v0, tris);
             let outside = medial::per_vertex(m.len(), &|i| !tester.contains(m[i]), &mut |_| {});
             for ((mi, &p), out) in m.iter_mut().zip(&v0).zip(outside) {
@@ -375,15 +396,20 @@ fn contract_graph(
                     *mi = p;
                 }
             }
+            phases.inside = t.elapsed();
         }
         m
     } else {
         Vec::new()
     };
     let mut median_row0: Real = 1.0;
+    let t = Instant::now();
     let mut sys = laplacian::System::new(graph);
+    phases.pattern = t.elapsed();
+    let t = Instant::now();
     let symbolic = SymbolicLlt::try_new(sys.matrix().symbolic(), Side::Lower)
         .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
+    phases.symbolic = t.elapsed();
 
     let mut v = v0.clone();
     let mut w_l = params.w_l0;
@@ -459,6 +485,7 @@ fn contract_graph(
             stats: &s,
             elapsed: start.elapsed(),
             setup,
+            phases,
             factorisation,
         }));
         let ratio = if by_volume { s.volume_ratio } else { s.area_ratio };

@@ -110,6 +110,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
     // The proxy's volume is not tracked (its column would read 1.00 every iteration).
     let mut by_volume = graph.report.repaired.boundary_edges == 0;
     let mut said_setup = false;
+    let mut setup = std::time::Duration::ZERO;
+    let mut last_elapsed = std::time::Duration::ZERO;
     let mut proxy_build = None;
     let mut meter = Some(log.meter("medial points (shrinking balls)"));
     let out = contract::run_reporting(graph, &options, &mut |e| {
@@ -152,11 +154,18 @@ fn run(cli: Cli) -> Result<(), CliError> {
         meter = None;
         if !said_setup {
             said_setup = true;
+            let ph = p.phases;
             log.info(format_args!(
-                "set-up (medial points, Laplacian pattern, symbolic analysis): {:.2} s",
-                p.setup.as_secs_f64()
+                "set-up {:.2} s: medial points {:.2} s, inside test {:.2} s, Laplacian pattern and ordering {:.2} s, symbolic factorisation {:.2} s",
+                p.setup.as_secs_f64(),
+                ph.medial.as_secs_f64(),
+                ph.inside.as_secs_f64(),
+                ph.pattern.as_secs_f64(),
+                ph.symbolic.as_secs_f64()
             ));
+            setup = p.setup;
         }
+        last_elapsed = p.elapsed;
         let s = p.stats;
         log.info(format_args!(
             "iteration {:>2}: W_L {:>8.2}, mean W_H {:>7.2}, {}area {:.2e}, |LV| {:.2e}, step {:.2e}{} (at {:.2} s since start; factorisation {:.2} s)",
@@ -187,10 +196,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
     }
     let size = stage_cli::write_frame(cli.io.output.as_deref(), &out)?;
     log.done(format_args!(
-        "{} after {} iterations ({}), {:.1} MiB frame",
+        "{} after {} iterations ({}; set-up {:.2} s, iterations {:.2} s), {:.1} MiB frame",
         out.stop.describe(),
         out.iterations.len(),
         if out.params.by_volume { "volume" } else { "area" },
+        setup.as_secs_f64(),
+        last_elapsed.saturating_sub(setup).as_secs_f64(),
         size as f64 / (1 << 20) as f64
     ));
     Ok(())

@@ -3,8 +3,9 @@
 //! - `cargo xtask pipeline [MESH]... [-o OUT] [--keep DIR] [-j N]`: build the stage
 //!   binaries (release) and run them as a pipeline on MESH (default: the bundled cat), or
 //!   on many meshes in parallel processes with a summary and a contact sheet.
-//! - `cargo xtask bench [--quick]`: criterion benches, then a size-series table of each
-//!   stage binary's wall time and peak memory.
+//! - `cargo xtask bench [--quick] [--peers auto|cgal|none]`: criterion benches, then a
+//!   size-series table of each stage binary's wall time and peak memory, then the whole
+//!   pipeline against CGAL's mean-curvature skeleton on every dev mesh CGAL accepts.
 //! - `cargo xtask golden`: regenerate the golden outputs the tests compare against.
 //! - `cargo xtask score`: rig the dev rigs and score them with the shared scorer.
 
@@ -37,9 +38,19 @@ enum Task {
     Pipeline(Box<pipeline::Args>),
     /// Criterion benches, then a size-series table of the stage binaries' time and memory.
     Bench {
-        /// Skip the criterion benches (the size series only).
+        /// Skip the criterion benches (the size series only; one run per mesh against
+        /// CGAL instead of three).
         #[arg(long)]
         quick: bool,
+        /// CGAL's mean-curvature skeleton side by side: `auto` when its headers are
+        /// installed (`apt-get install libcgal-dev libeigen3-dev`; the driver in
+        /// ../shared/peers is built into target/peers), `cgal` to require it, `none`.
+        #[arg(long, value_enum, default_value_t = bench::Peers::Auto)]
+        peers: bench::Peers,
+        /// Leave meshes larger than this (welded vertices) out of the CGAL comparison (its
+        /// time grows to minutes above 50k vertices).
+        #[arg(long, value_name = "N", default_value_t = 100_000)]
+        peer_max_vertices: usize,
     },
     /// Regenerate the golden outputs the tests compare byte for byte.
     Golden,
@@ -74,7 +85,9 @@ fn main() -> ExitCode {
     };
     let result = match cli.task {
         Task::Pipeline(a) => pipeline::run(*a),
-        Task::Bench { quick } => bench::run(quick),
+        Task::Bench { quick, peers, peer_max_vertices } => {
+            bench::run(quick, peers, peer_max_vertices)
+        }
         Task::Golden => golden::run(),
         Task::Score { args } => score::run(&args),
     };

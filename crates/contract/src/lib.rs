@@ -390,7 +390,7 @@ fn contract_graph(
             // non-manifold spots): such a vertex gets no medial target.
             let t = Instant::now();
             let tester = rig_geom::InsideTester::new(&v0, tris);
-            let outside = medial::per_vertex(m.len(), &|i| !tester.contains(m[i]), &mut |_| {});
+            let outside = rig_geom::par::map(m.len(), &|i| !tester.contains(m[i]));
             for ((mi, &p), out) in m.iter_mut().zip(&v0).zip(outside) {
                 if out {
                     *mi = p;

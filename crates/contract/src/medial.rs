@@ -80,59 +80,7 @@ pub(crate) fn medial_points(
         *last = pinned.map(|(q, _)| q);
         centre(pinned.map_or(r0, |(_, r)| r))
     };
-    per_vertex_with(v.len(), &|| None, &ball, progress)
-}
-
-/// `f(i)` for every `i < n`, over the cores in contiguous blocks (the same result for any
-/// thread count: each value depends on its index only); for 20,000 or more, `progress`
-/// hears the fraction done about every 20 ms, on this thread.
-pub(crate) fn per_vertex<T: Send>(
-    n: usize,
-    f: &(dyn Fn(usize) -> T + Sync),
-    progress: &mut dyn FnMut(f64),
-) -> Vec<T> {
-    per_vertex_with(n, &|| (), &|i, _: &mut ()| f(i), progress)
-}
-
-/// Like [`per_vertex`], with a state each worker starts from `init()` and hands from one
-/// index to the next in increasing order (a cache or a search's warm start): `f` must
-/// return the same value whatever the state, or the result depends on the thread count.
-pub(crate) fn per_vertex_with<T: Send, S>(
-    n: usize,
-    init: &(dyn Fn() -> S + Sync),
-    f: &(dyn Fn(usize, &mut S) -> T + Sync),
-    progress: &mut dyn FnMut(f64),
-) -> Vec<T> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).min(n / 2048 + 1);
-    let block = n.div_ceil(threads.max(1)).max(1);
-    let done = AtomicUsize::new(0);
-    std::thread::scope(|scope| {
-        let parts: Vec<_> = (0..threads)
-            .map(|t| {
-                let range = (t * block).min(n)..((t + 1) * block).min(n);
-                let done = &done;
-                scope.spawn(move || {
-                    let mut out = Vec::with_capacity(range.len());
-                    let mut state = init();
-                    for i in range {
-                        out.push(f(i, &mut state));
-                        if i % 256 == 255 {
-                            done.fetch_add(256, Ordering::Relaxed);
-                        }
-                    }
-                    out
-                })
-            })
-            .collect();
-        // Small inputs finish well under a second: no polling (and no latency from it).
-        while n >= 20_000 && parts.iter().any(|h| !h.is_finished()) {
-            progress(done.load(Ordering::Relaxed) as f64 / n as f64);
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
-        progress(1.0);
-        parts.into_iter().flat_map(|h| h.join().expect("a per-vertex worker panicked")).collect()
-    })
+    rig_geom::par::map_with(v.len(), &|| None, &ball, progress)
 }
 
 #[cfg(test)]

@@ -80,21 +80,24 @@ pub(crate) fn build(g: &MeshGraph, target: usize) -> Option<(MeshGraph, Vec<u32>
 /// `rest` and `moved` are the proxy's positions before and after, in the original's frame.
 pub(crate) fn map_back(original: &[Vec3], rest: &[Vec3], moved: &[Vec3]) -> Vec<Vec3> {
     let tree = KdTree::new(rest);
-    let mut out = Vec::with_capacity(original.len());
-    let mut near: Vec<(u32, Real)> = Vec::with_capacity(4);
-    for &p in original {
-        tree.k_nearest(p, 4, &mut near);
-        let mut w_sum = 0.0;
-        let mut d = [0.0; 3];
-        for &(j, d2) in &near {
-            let w = 1.0 / (d2.sqrt() + 1e-9);
-            w_sum += w;
-            let (a, b) = (rest[j as usize], moved[j as usize]);
-            for c in 0..3 {
-                d[c] += w * (b[c] - a[c]);
+    rig_geom::par::map_with(
+        original.len(),
+        &|| Vec::with_capacity(4),
+        &|i, near: &mut Vec<(u32, Real)>| {
+            let p = original[i];
+            tree.k_nearest(p, 4, near);
+            let mut w_sum = 0.0;
+            let mut d = [0.0; 3];
+            for &(j, d2) in near.iter() {
+                let w = 1.0 / (d2.sqrt() + 1e-9);
+                w_sum += w;
+                let (a, b) = (rest[j as usize], moved[j as usize]);
+                for c in 0..3 {
+                    d[c] += w * (b[c] - a[c]);
+                }
             }
-        }
-        out.push([p[0] + d[0] / w_sum, p[1] + d[1] / w_sum, p[2] + d[2] / w_sum]);
-    }
-    out
+            [p[0] + d[0] / w_sum, p[1] + d[1] / w_sum, p[2] + d[2] / w_sum]
+        },
+        &mut |_| {},
+    )
 }

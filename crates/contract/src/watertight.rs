@@ -157,11 +157,7 @@ pub(crate) fn build(g: &MeshGraph, resolution: Option<u32>) -> Result<Watertight
     let pn = pg.normalization;
     let rest: Vec<Vec3> = pg.welded.positions.iter().map(|&p| pn.to_user(p)).collect();
     let tree = KdTree::new(&rest);
-    let vertex_of = crate::medial::per_vertex(
-        v.len(),
-        &|i| tree.nearest(v[i]).map_or(0, |(q, _)| q),
-        &mut |_| {},
-    );
+    let vertex_of = rig_geom::par::map(v.len(), &|i| tree.nearest(v[i]).map_or(0, |(q, _)| q));
     Ok(Watertight { graph: pg, vertex_of, cells, inflated, build: start.elapsed() })
 }
 
@@ -267,72 +263,68 @@ fn fill_by_winding(
     let k_lo = ((bbox_lo_z - origin[2]) / h - 0.5).ceil().max(0.0) as usize;
     let k_hi = (((bbox_hi_z - origin[2]) / h - 0.5).floor() as usize).min(nz - 1);
     // For each column: the solid cells' k, computed over the cores.
-    let per_column = crate::medial::per_vertex(
-        columns.len(),
-        &|c| {
-            let (col, s, e) = columns[c];
-            let (i, j) = (col as usize % nx, col as usize / nx);
-            let (x, y) = (col_x(i), col_y(j));
-            let mut stack = Vec::new();
-            // Past the budget the rest is skipped: the partial sum only grows, so the
-            // verdict is the same as if every column were done (deterministic).
-            if done.load(Ordering::Relaxed) > budget {
-                return Vec::new();
+    let per_column = rig_geom::par::map(columns.len(), &|c| {
+        let (col, s, e) = columns[c];
+        let (i, j) = (col as usize % nx, col as usize / nx);
+        let (x, y) = (col_x(i), col_y(j));
+        let mut stack = Vec::new();
+        // Past the budget the rest is skipped: the partial sum only grows, so the
+        // verdict is the same as if every column were done (deterministic).
+        if done.load(Ordering::Relaxed) > budget {
+            return Vec::new();
+        }
+        let mut work = 0;
+        let mut inside = |k: usize| {
+            let (w, visits) = wn.at_counting([x, y, cell_z(k)], &mut stack);
+            work += visits;
+            w.abs() >= 0.5
+        };
+        let mut solid = Vec::new();
+        // Runs of cells between the box's ends and the hits: w is continuous along each
+        // run (no surface crossed), so a run is filled by its ends' verdict, and where
+        // they differ the change is found by bisection.
+        let mut bounds = vec![k_lo];
+        for &(_, z) in &hits[s..e] {
+            let k = ((z - origin[2]) / h - 0.5).ceil().max(0.0) as usize;
+            bounds.push(k.clamp(k_lo, k_hi + 1));
+        }
+        bounds.push(k_hi + 1);
+        for pair in bounds.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            if b <= a {
+                continue;
             }
-            let mut work = 0;
-            let mut inside = |k: usize| {
-                let (w, visits) = wn.at_counting([x, y, cell_z(k)], &mut stack);
-                work += visits;
-                w.abs() >= 0.5
-            };
-            let mut solid = Vec::new();
-            // Runs of cells between the box's ends and the hits: w is continuous along each
-            // run (no surface crossed), so a run is filled by its ends' verdict, and where
-            // they differ the change is found by bisection.
-            let mut bounds = vec![k_lo];
-            for &(_, z) in &hits[s..e] {
-                let k = ((z - origin[2]) / h - 0.5).ceil().max(0.0) as usize;
-                bounds.push(k.clamp(k_lo, k_hi + 1));
-            }
-            bounds.push(k_hi + 1);
-            for pair in bounds.windows(2) {
-                let (a, b) = (pair[0], pair[1]);
-                if b <= a {
-                    continue;
-                }
-                let (wa, wb) = (inside(a), inside(b - 1));
-                let split = if wa == wb {
-                    if wa {
-                        a
-                    } else {
-                        b
-                    }
-                } else {
-                    // The first cell with wb's verdict: inside(lo) = wa, inside(hi) = wb.
-                    let (mut lo, mut hi) = (a, b - 1);
-                    while hi - lo > 1 {
-                        let m = (lo + hi) / 2;
-                        if inside(m) == wa {
-                            lo = m;
-                        } else {
-                            hi = m;
-                        }
-                    }
-                    hi
-                };
-                // Cells [a, split) have wa's verdict, [split, b) wb's.
+            let (wa, wb) = (inside(a), inside(b - 1));
+            let split = if wa == wb {
                 if wa {
-                    solid.extend(a as u32..split as u32);
+                    a
+                } else {
+                    b
                 }
-                if wb {
-                    solid.extend(split.max(a) as u32..b as u32);
+            } else {
+                // The first cell with wb's verdict: inside(lo) = wa, inside(hi) = wb.
+                let (mut lo, mut hi) = (a, b - 1);
+                while hi - lo > 1 {
+                    let m = (lo + hi) / 2;
+                    if inside(m) == wa {
+                        lo = m;
+                    } else {
+                        hi = m;
+                    }
                 }
+                hi
+            };
+            // Cells [a, split) have wa's verdict, [split, b) wb's.
+            if wa {
+                solid.extend(a as u32..split as u32);
             }
-            done.fetch_add(work, Ordering::Relaxed);
-            solid
-        },
-        &mut |_| {},
-    );
+            if wb {
+                solid.extend(split.max(a) as u32..b as u32);
+            }
+        }
+        done.fetch_add(work, Ordering::Relaxed);
+        solid
+    });
     if work.load(Ordering::Relaxed) > budget {
         return Err(Refused::Costly);
     }
@@ -587,38 +579,34 @@ fn project(positions: &mut [Vec3], v: &[Vec3], tris: &[[u32; 3]], reach: Real) {
         }
     }
     let tree = KdTree::new(&points);
-    let moved = crate::medial::per_vertex(
-        positions.len(),
-        &|i| {
-            let p = positions[i];
-            let mut near = Vec::with_capacity(16);
-            tree.k_nearest(p, 16, &mut near);
-            let mut best = (reach * reach, p);
-            let mut consider = |f: u32| {
-                let [a, b, c] = tris[f as usize].map(|k| v[k as usize]);
-                let q = rig_geom::closest_on_triangle(p, a, b, c);
-                let d2 = rig_geom::dist2(p, q);
-                if d2 < best.0 {
-                    best = (d2, q);
-                }
-            };
-            for &(k, _) in &near {
-                let k = k as usize;
-                if k < v.len() {
-                    for &f in &around[start[k] as usize..start[k + 1] as usize] {
-                        consider(f);
-                    }
-                } else {
-                    consider((k - v.len()) as u32);
-                }
+    let moved = rig_geom::par::map(positions.len(), &|i| {
+        let p = positions[i];
+        let mut near = Vec::with_capacity(16);
+        tree.k_nearest(p, 16, &mut near);
+        let mut best = (reach * reach, p);
+        let mut consider = |f: u32| {
+            let [a, b, c] = tris[f as usize].map(|k| v[k as usize]);
+            let q = rig_geom::closest_on_triangle(p, a, b, c);
+            let d2 = rig_geom::dist2(p, q);
+            if d2 < best.0 {
+                best = (d2, q);
             }
-            // A tenth of the way back keeps two vertices that project to one point (a
-            // corner of the mesh) apart: the proxy stays a manifold for `mesh-graph`.
-            let q = best.1;
-            [0, 1, 2].map(|k| q[k] + 0.1 * (p[k] - q[k]))
-        },
-        &mut |_| {},
-    );
+        };
+        for &(k, _) in &near {
+            let k = k as usize;
+            if k < v.len() {
+                for &f in &around[start[k] as usize..start[k + 1] as usize] {
+                    consider(f);
+                }
+            } else {
+                consider((k - v.len()) as u32);
+            }
+        }
+        // A tenth of the way back keeps two vertices that project to one point (a
+        // corner of the mesh) apart: the proxy stays a manifold for `mesh-graph`.
+        let q = best.1;
+        [0, 1, 2].map(|k| q[k] + 0.1 * (p[k] - q[k]))
+    });
     positions.copy_from_slice(&moved);
 }
 

@@ -40,15 +40,23 @@ pub(crate) fn within(points: &[Vec3], tol: Real) -> Welded {
         return Welded { unique: points.to_vec(), id_of: (0..n as u32).collect() };
     }
     let tree = KdTree::new(points);
-    let mut uf = UnionFind::<u32>::new(n);
-    let mut any = false;
-    for (i, &p) in points.iter().enumerate() {
-        tree.within_radius(p, tol, |j, _| {
+    // The close pairs over the cores; the sets do not depend on the order of the unions.
+    let later = rig_geom::par::map(n, &|i| {
+        let mut close = Vec::new();
+        tree.within_radius(points[i], tol, |j, _| {
             if j as usize > i {
-                uf.union(i as u32, j);
-                any = true;
+                close.push(j);
             }
         });
+        close
+    });
+    let mut uf = UnionFind::<u32>::new(n);
+    let mut any = false;
+    for (i, close) in later.into_iter().enumerate() {
+        for j in close {
+            uf.union(i as u32, j);
+            any = true;
+        }
     }
     if !any {
         return Welded { unique: points.to_vec(), id_of: (0..n as u32).collect() };

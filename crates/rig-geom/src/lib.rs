@@ -12,6 +12,7 @@ mod inside;
 mod kdtree;
 mod mat4;
 mod mirror;
+pub mod par;
 mod pieces;
 mod union_find;
 mod winding;

@@ -685,29 +685,39 @@ fn non_face_edges(edges: &[[u32; 2]], triangles: &[[u32; 3]]) -> Vec<bool> {
 /// nearest proxy vertices (`top` over `rest`), cut to the `kept` strongest.
 fn interpolate(welded: &[Vec3], rest: &[Vec3], top: &Nearest, kept: usize) -> Nearest {
     let tree = KdTree::new(rest);
-    let mut out = Nearest::new(welded.len(), kept);
-    let mut near: Vec<(u32, Real)> = Vec::with_capacity(4);
-    let mut acc: Vec<(u32, Real)> = Vec::with_capacity(4 * kept);
-    for (i, &p) in welded.iter().enumerate() {
-        tree.k_nearest(p, 4, &mut near);
-        acc.clear();
-        let mut w_sum = 0.0;
-        for &(q, d2) in &near {
-            let w = 1.0 / (d2.sqrt() + 1e-9);
-            w_sum += w;
-            let q = q as usize;
-            for r in 0..kept {
-                let (d, j) = (top.d[q * kept + r], top.j[q * kept + r]);
-                if d.is_finite() {
-                    match acc.iter_mut().find(|x| x.0 == j) {
-                        Some(x) => x.1 += w * -d,
-                        None => acc.push((j, w * -d)),
+    // The blends over the cores, inserted in vertex order (the same result for any count).
+    let blends = rig_geom::par::map_with(
+        welded.len(),
+        &|| Vec::with_capacity(4),
+        &|i, near: &mut Vec<(u32, Real)>| {
+            tree.k_nearest(welded[i], 4, near);
+            let mut acc: Vec<(u32, Real)> = Vec::with_capacity(4 * kept);
+            let mut w_sum = 0.0;
+            for &(q, d2) in near.iter() {
+                let w = 1.0 / (d2.sqrt() + 1e-9);
+                w_sum += w;
+                let q = q as usize;
+                for r in 0..kept {
+                    let (d, j) = (top.d[q * kept + r], top.j[q * kept + r]);
+                    if d.is_finite() {
+                        match acc.iter_mut().find(|x| x.0 == j) {
+                            Some(x) => x.1 += w * -d,
+                            None => acc.push((j, w * -d)),
+                        }
                     }
                 }
             }
-        }
-        for &(j, x) in &acc {
-            out.insert(i, -x / w_sum, j);
+            for x in &mut acc {
+                x.1 = -x.1 / w_sum;
+            }
+            acc
+        },
+        &mut |_| {},
+    );
+    let mut out = Nearest::new(welded.len(), kept);
+    for (i, acc) in blends.into_iter().enumerate() {
+        for (j, d) in acc {
+            out.insert(i, d, j);
         }
     }
     out

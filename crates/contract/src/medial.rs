@@ -2,28 +2,17 @@
 //! approximation using nearest neighbors and the normal field", Visual Computer 2012).
 //!
 //! For a surface vertex p with outward normal n, the medial ball touching p has centre
-//! `p − r n` for the largest r whose ball holds no other vertex: the ball tangent at p
-//! through a vertex q has radius `f(q) = |p − q|² / (2 n·(p − q))`, so r is the smallest
-//! f(q) over the vertices inside (n·(p − q) > 0), capped at the bounding-box diagonal.
-//! Ma et al. find it by shrinking a large ball through the nearest vertex to its centre,
-//! one nearest-neighbour query per round (7 rounds per vertex on koala_100k); here one
-//! branch-and-bound pass over the kd-tree finds the minimum directly: a box is visited
-//! only while it meets the current ball, which shrinks (the balls tangent at p are nested)
-//! as better vertices are found, so the pass costs about one of those queries.
-//!
-//! Denoising (Ma et al.): q pins a ball at separation angle θ (between p and q as seen from
-//! its centre), and θ = 2α for α the angle of p → q below the tangent plane at p; vertices
-//! with θ < 15° are sampling noise on a curved surface and pin nothing. (Ma et al. stop the
-//! shrinking at the first such vertex, keeping a ball that may still hold others; skipping
-//! it instead gives the largest ball free of every non-noise vertex, independent of the
-//! order of the search.)
+//! `p − r n` for the largest r whose ball holds no other vertex. Start with a large r;
+//! while the nearest vertex q to the centre lies inside the ball, shrink to the ball tangent
+//! at p through q: `r = |p − q|² / (2 n·(p − q))`, unless q and p are less than 15° apart
+//! as seen from the new centre (Ma et al.'s denoising: such a q is sampling noise).
 
 use rig_geom::{dot, norm, sub, KdTree, Real, Vec3};
 
-/// sin 7.5° (a separation angle of 15°): vertices seen from p this close to its tangent
-/// plane pin no ball. (25° loses thin limbs: smpl_man's inside fraction drops from 0.95
-/// to 0.85; 10° keeps polar noise on a coarse sphere.)
-const NOISE_SIN: Real = 0.13052619222005157;
+/// cos 15°: balls pinned by points closer than this separation angle are rejected. (25°
+/// loses thin limbs: smpl_man's inside fraction drops from 0.95 to 0.85; 10° keeps polar
+/// noise on a coarse sphere.)
+const SEPARATION_COS: Real = 0.9659258262890683;
 
 /// The medial point of every vertex (normalised units); the vertex itself where the
 /// normal is undefined. `sign` flips normals (for inward-oriented meshes).
@@ -38,49 +27,40 @@ pub(crate) fn medial_points(
     let tree = KdTree::new(v);
     // No medial ball is larger than the bounding box.
     let r0 = rig_geom::Aabb::of_points(v).diagonal();
-    // The radius of the ball tangent at p (inward normal n) through q, for the vertices
-    // that pin one.
-    let radius = |p: Vec3, n: Vec3, q: Vec3| -> Option<Real> {
-        let w = sub(p, q);
-        let h = dot(n, w);
-        let len2 = dot(w, w);
-        // Inside the tangent plane, and not within 7.5° of it (nor p itself).
-        if !(h > 0.0) || h * h < NOISE_SIN * NOISE_SIN * len2 {
-            return None;
-        }
-        let r = len2 / (2.0 * h);
-        r.is_finite().then_some(r)
-    };
-    // The state each worker carries from vertex to vertex: the vertex that pinned the last
-    // ball. Neighbouring indices are mostly neighbouring vertices, whose balls are pinned
-    // by the same or nearby vertices: its ball at the next vertex is a tight first bound,
-    // so the search visits little beyond the final ball. The minimum found is exact
-    // whatever the bound, so the result does not depend on it (nor on the thread count).
-    let ball = |i: usize, last: &mut Option<u32>| -> Vec3 {
+    let ball = |i: usize| -> Vec3 {
         let (p, n0) = (v[i], normals[i]);
         let n = [n0[0] * sign, n0[1] * sign, n0[2] * sign];
         if norm(n) == 0.0 {
             return p;
         }
-        let centre = |r: Real| [p[0] - r * n[0], p[1] - r * n[1], p[2] - r * n[2]];
-        let seed = last
-            .filter(|&q| q as usize != i)
-            .and_then(|q| radius(p, n, v[q as usize]).map(|r| (q, r)))
-            .filter(|&(_, r)| r < r0);
-        let bound = seed.map_or(r0, |(_, r)| r);
-        let found = tree.minimum(
-            bound,
-            |b, r| {
-                let d = b.dist2_to(centre(r));
-                (d < r * r).then_some(d)
-            },
-            |j| if j as usize == i { None } else { radius(p, n, v[j as usize]) },
-        );
-        let pinned = found.or(seed);
-        *last = pinned.map(|(q, _)| q);
-        centre(pinned.map_or(r0, |(_, r)| r))
+        let mut r = r0;
+        for _ in 0..40 {
+            let c = [p[0] - r * n[0], p[1] - r * n[1], p[2] - r * n[2]];
+            let Some((q, d2)) = tree.nearest_filtered(c, |j| j as usize != i) else { break };
+            let qp = sub(p, v[q as usize]);
+            if d2 >= r * r * (1.0 - 1e-9) {
+                break;
+            }
+            let denom = 2.0 * dot(n, qp);
+            if !(denom > 0.0) {
+                break;
+            }
+            let nr = dot(qp, qp) / denom;
+            if !(nr.is_finite() && nr > 0.0) || nr >= r {
+                break;
+            }
+            // Denoising (Ma et al.): a ball pinned by a point seen from its centre at a
+            // small angle from p is a sampling artefact, not a medial ball.
+            let c_new = [p[0] - nr * n[0], p[1] - nr * n[1], p[2] - nr * n[2]];
+            let (a, b) = (sub(p, c_new), sub(v[q as usize], c_new));
+            if dot(a, b) > SEPARATION_COS * norm(a) * norm(b) {
+                break;
+            }
+            r = nr;
+        }
+        [p[0] - r * n[0], p[1] - r * n[1], p[2] - r * n[2]]
     };
-    rig_geom::par::map_with(v.len(), &|| None, &ball, progress)
+    rig_geom::par::map_reporting(v.len(), &ball, progress)
 }
 
 #[cfg(test)]

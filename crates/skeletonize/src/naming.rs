@@ -1116,6 +1116,9 @@ pub(crate) struct Named {
 
 /// Below this fit the classification is not trusted (the joints keep generic names).
 pub const MIN_CONFIDENCE: Real = 0.5;
+/// An up direction the user did not give that is neither +y nor +z (upside down, on a
+/// side) is taken only with at least this fit.
+pub const UNUSUAL_UP_CONFIDENCE: Real = 0.95;
 /// Trees with more joints or leaves than these are `other` without a search (the dev
 /// meshes' skeletons have at most 56 joints and 22 leaves).
 pub const MAX_JOINTS: usize = 600;
@@ -1178,6 +1181,11 @@ pub(crate) fn name_skeleton(
                     BodyKind::Biped => classify_biped(tree, orig, u, lateral),
                     _ => classify_quadruped(tree, orig, u, lateral),
                 };
+                // Models are made standing on +y or +z; upside down or on a side only
+                // when the body fits fully that way (a holed armadillo's proxy skeleton
+                // fitted a biped lying on its back at 0.91).
+                let usual = i == 0 || u[1] == 1.0 || u[2] == 1.0;
+                let body = body.filter(|b| usual || b.confidence >= UNUSUAL_UP_CONFIDENCE);
                 if let Some(b) = body {
                     if best.as_ref().is_none_or(|x| b.confidence > x.confidence) {
                         best = Some(b);

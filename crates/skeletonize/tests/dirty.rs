@@ -314,3 +314,34 @@ fn a_huge_polygon_and_a_random_soup_rig_in_a_few_joints() {
     let s = skeleton(m, contract::ProxyMode::Auto);
     assert!(s.joints.len() <= 40, "{} joints", s.joints.len());
 }
+
+/// The armadillo stands on +y (its `other` skeleton as it is: its hands reach below its
+/// knees). With 5 % of its triangles punched out it goes through the watertight proxy,
+/// whose skeleton once fitted an upside-down biped (up −y, fit 0.53) or one lying on its
+/// back (−z, 0.91, seed 9): a mesh is not taken to be modelled upside down or on its side
+/// unless the body fits fully that way. Every variant is either unnamed or has its up
+/// axis +y or +z (measured: five bipeds standing on +y at 0.6–0.7, four unnamed).
+#[test]
+fn a_holed_armadillo_is_not_named_upside_down() {
+    let Some(m) = clean("armadillo_29k.obj") else { return };
+    for seed in 1..=9 {
+        let s = skeleton(
+            with(&m, dirty::holes(&m.positions, &m.triangles, 0.05, seed)),
+            contract::ProxyMode::Auto,
+        );
+        let body = s.report.body.as_ref().unwrap();
+        eprintln!(
+            "armadillo holes seed {seed}: {:?} fit {:.2} up {:?}",
+            body.kind, body.confidence, body.up
+        );
+        if matches!(body.kind, BodyKind::Biped | BodyKind::Quadruped) {
+            let up = body.up;
+            assert!(
+                up[1] > 0.99 || up[2] > 0.99,
+                "seed {seed}: a {:?} with up {up:?} (fit {:.2})",
+                body.kind,
+                body.confidence
+            );
+        }
+    }
+}

@@ -18,7 +18,12 @@ pub enum Peers {
     None,
 }
 
-pub fn run(quick: bool, peers: Peers, peer_max_vertices: usize) -> Result<(), String> {
+pub fn run(
+    quick: bool,
+    peers: Peers,
+    peer_max_vertices: usize,
+    repeats: usize,
+) -> Result<(), String> {
     // Find (or build) the peer first: a missing required peer fails before the long run.
     let cgal = match peers {
         Peers::None => None,
@@ -85,7 +90,7 @@ pub fn run(quick: bool, peers: Peers, peer_max_vertices: usize) -> Result<(), St
     }
     let result = match &cgal {
         Some(driver) => {
-            compare_with_cgal(&bin, &stages, driver, &data, &tmp, quick, peer_max_vertices)
+            compare_with_cgal(&bin, &stages, driver, &data, &tmp, repeats, peer_max_vertices)
         }
         None => Ok(()),
     };
@@ -139,7 +144,7 @@ fn compare_with_cgal(
     driver: &Path,
     data: &Path,
     tmp: &Path,
-    quick: bool,
+    repeats: usize,
     max_vertices: usize,
 ) -> Result<(), String> {
     let mut meshes: Vec<PathBuf> = std::fs::read_dir(data.join("meshes"))
@@ -151,7 +156,6 @@ fn compare_with_cgal(
         })
         .collect();
     meshes.sort();
-    let repeats = if quick { 1 } else { 3 };
     let mut rows = Vec::new();
     for mesh in &meshes {
         let name = mesh.file_name().unwrap().to_string_lossy().to_string();

@@ -51,6 +51,10 @@ enum Task {
         /// time grows to minutes above 50k vertices).
         #[arg(long, value_name = "N", default_value_t = 100_000)]
         peer_max_vertices: usize,
+        /// Interleaved runs per mesh against CGAL (default 3, with --quick 1); the table
+        /// shows medians.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=20))]
+        peer_repeats: Option<u32>,
     },
     /// Regenerate the golden outputs the tests compare byte for byte.
     Golden,
@@ -85,8 +89,9 @@ fn main() -> ExitCode {
     };
     let result = match cli.task {
         Task::Pipeline(a) => pipeline::run(*a),
-        Task::Bench { quick, peers, peer_max_vertices } => {
-            bench::run(quick, peers, peer_max_vertices)
+        Task::Bench { quick, peers, peer_max_vertices, peer_repeats } => {
+            let repeats = peer_repeats.unwrap_or(if quick { 1 } else { 3 }) as usize;
+            bench::run(quick, peers, peer_max_vertices, repeats)
         }
         Task::Golden => golden::run(),
         Task::Score { args } => score::run(&args),

@@ -34,9 +34,9 @@ mod watertight;
 
 use std::time::{Duration, Instant};
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::{Mat, Side};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::sparse::linalg::cholesky::{self as cholesky, SymmetricOrdering};
+use faer::{Conj, Mat, Par, Side};
 use rig_geom::{norm, Aabb, Real, Vec3};
 use rig_ir::{
     ContractParams, Contracted, ContractionProxy, IterationStats, MeshGraph, Normalization,
@@ -407,8 +407,26 @@ fn contract_graph(
     let mut sys = laplacian::System::new(graph);
     phases.pattern = t.elapsed();
     let t = Instant::now();
-    let symbolic = SymbolicLlt::try_new(sys.matrix().symbolic(), Side::Lower)
-        .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
+    let symbolic = cholesky::factorize_symbolic_cholesky(
+        sys.matrix().symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        Default::default(),
+    )
+    .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
+    // The factor's values and the work space, allocated once: a fresh 55 MB factor per
+    // iteration (koala_100k) cost a third of each factorisation in page faults.
+    let mut factor: Vec<Real> = Vec::new();
+    factor
+        .try_reserve_exact(symbolic.len_val())
+        .map_err(|_| Error::FirstStep("cannot allocate the Cholesky factor".into()))?;
+    factor.resize(symbolic.len_val(), 0.0);
+    let scratch = StackReq::any_of(&[
+        symbolic.factorize_numeric_llt_scratch::<Real>(Par::Seq, Default::default()),
+        symbolic.solve_in_place_scratch::<Real>(3, Par::Seq),
+    ]);
+    let mut work = MemBuffer::try_new(scratch)
+        .map_err(|_| Error::FirstStep("cannot allocate the Cholesky work space".into()))?;
     phases.symbolic = t.elapsed();
 
     let mut v = v0.clone();
@@ -439,14 +457,24 @@ fn contract_graph(
         };
         sys.fill_normal_matrix(w_l, &diag);
         let t_fact = Instant::now();
-        let step = Llt::try_new_with_symbolic(symbolic.clone(), sys.matrix().as_ref(), Side::Lower)
+        factor.fill(0.0);
+        let step = symbolic
+            .factorize_numeric_llt(
+                &mut factor,
+                sys.matrix().as_ref(),
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut work),
+                Default::default(),
+            )
             .map_err(|e| format!("numeric factorisation: {e}"))
             .and_then(|llt| {
                 let mut rhs = Mat::from_fn(n, 3, |i, c| {
                     let m = if medial.is_empty() { 0.0 } else { wm[i] * wm[i] * medial[i][c] };
                     w_h[i] * w_h[i] * v[i][c] + m
                 });
-                llt.solve_in_place(rhs.as_mut());
+                llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), Par::Seq, MemStack::new(&mut work));
                 let next: Vec<Vec3> =
                     (0..n).map(|i| [rhs[(i, 0)], rhs[(i, 1)], rhs[(i, 2)]]).collect();
                 check_step(&next).map(|()| next)

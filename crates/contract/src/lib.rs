@@ -411,7 +411,13 @@ fn contract_graph(
         sys.matrix().symbolic(),
         Side::Lower,
         SymmetricOrdering::Amd,
-        Default::default(),
+        // Supernodal at every size: faer's own choice took the simplicial factorisation
+        // for smpl_man (6.9k vertices), 12 ms a step against 5 ms supernodal.
+        cholesky::CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold:
+                faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        },
     )
     .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
     // The factor's values and the work space, allocated once: a fresh 55 MB factor per

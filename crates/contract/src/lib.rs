@@ -463,7 +463,7 @@ fn contract_graph(
         };
         sys.fill_normal_matrix(w_l, &diag);
         let t_fact = Instant::now();
-        factor.fill(0.0);
+        // (The supernodal factorisation clears the factor itself.)
         let step = symbolic
             .factorize_numeric_llt(
                 &mut factor,

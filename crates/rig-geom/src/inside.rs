@@ -29,18 +29,33 @@ pub struct InsideTester<'a> {
 
 impl<'a> InsideTester<'a> {
     pub fn new(positions: &'a [Vec3], triangles: &'a [[u32; 3]]) -> InsideTester<'a> {
-        let grids = [0, 1, 2].map(|axis| AxisGrid::build(positions, triangles, axis));
+        // The three grids side by side on large meshes (each is a pass over the triangles).
+        let grids = if triangles.len() >= 20_000 {
+            std::thread::scope(|scope| {
+                let other: Vec<_> = [1, 2]
+                    .map(|axis| scope.spawn(move || AxisGrid::build(positions, triangles, axis)))
+                    .into_iter()
+                    .collect();
+                let first = AxisGrid::build(positions, triangles, 0);
+                let mut rest = other.into_iter().map(|h| h.join().expect("grid build panicked"));
+                [first, rest.next().unwrap(), rest.next().unwrap()]
+            })
+        } else {
+            [0, 1, 2].map(|axis| AxisGrid::build(positions, triangles, axis))
+        };
         InsideTester { positions, triangles, grids }
     }
 
-    /// Whether `p` is inside (majority of three ray-parity tests).
+    /// Whether `p` is inside (majority of three ray-parity tests; the third ray is cast
+    /// only when the first two disagree).
     pub fn contains(&self, p: Vec3) -> bool {
-        let votes = self
-            .grids
-            .iter()
-            .filter(|g| g.crossings(self.positions, self.triangles, p) % 2 == 1)
-            .count();
-        votes >= 2
+        let odd = |g: &AxisGrid| g.crossings(self.positions, self.triangles, p) % 2 == 1;
+        let (a, b) = (odd(&self.grids[0]), odd(&self.grids[1]));
+        if a == b {
+            a
+        } else {
+            odd(&self.grids[2])
+        }
     }
 }
 

@@ -480,7 +480,12 @@ fn contract_graph(
                     let m = if medial.is_empty() { 0.0 } else { wm[i] * wm[i] * medial[i][c] };
                     w_h[i] * w_h[i] * v[i][c] + m
                 });
-                llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), Par::Seq, MemStack::new(&mut work));
+                llt.solve_in_place_with_conj(
+                    Conj::No,
+                    rhs.as_mut(),
+                    Par::Seq,
+                    MemStack::new(&mut work),
+                );
                 let next: Vec<Vec3> =
                     (0..n).map(|i| [rhs[(i, 0)], rhs[(i, 1)], rhs[(i, 2)]]).collect();
                 check_step(&next).map(|()| next)

@@ -159,16 +159,17 @@ fn compare_with_cgal(
     let mut rows = Vec::new();
     for mesh in &meshes {
         let name = mesh.file_name().unwrap().to_string_lossy().to_string();
+        // The size first (CGAL takes minutes on large meshes), from mesh-graph's log.
+        if file_vertices(bin, mesh).is_some_and(|v| v > max_vertices) {
+            println!("xtask: {name} has more than --peer-max-vertices {max_vertices} vertices: not compared");
+            continue;
+        }
         // One CGAL run decides whether it accepts the mesh (a refusal is immediate).
         let (first, line) = time_cgal(driver, mesh)?;
         let vertices = field(&line, "vertices").and_then(|v| v.parse::<usize>().ok());
         if field(&line, "status") != Some("ok") {
             let why = field(&line, "reason").unwrap_or("no RESULT line");
             println!("xtask: CGAL refuses {name} ({why}): not compared");
-            continue;
-        }
-        if vertices.is_some_and(|v| v > max_vertices) {
-            println!("xtask: {name} has more than --peer-max-vertices {max_vertices} vertices: not compared");
             continue;
         }
         let (mut ours, mut theirs, mut skel) = (Vec::new(), vec![first], Vec::new());
@@ -198,6 +199,16 @@ fn compare_with_cgal(
         "(medians of {repeats} interleaved runs; ratio = meshrig's five stages, OBJ to skinned .dae, over CGAL's whole process: load, skeleton)"
     );
     Ok(())
+}
+
+/// The vertices in a mesh file, as `mesh-graph` reports them when it loads it.
+fn file_vertices(bin: &Path, mesh: &Path) -> Option<usize> {
+    let o =
+        Command::new(bin.join("mesh-graph")).arg(mesh).arg("-o").arg("/dev/null").output().ok()?;
+    let err = String::from_utf8_lossy(&o.stderr);
+    let line = err.lines().find(|l| l.contains(": loaded "))?;
+    let counts = line.rsplit(": ").next()?;
+    counts.split_whitespace().next()?.parse().ok()
 }
 
 /// `key=value` from a driver's `RESULT` line.

@@ -128,7 +128,8 @@ pub enum Error {
 /// The set-up's phases (wall time; they add up to about [`Progress::setup`]).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SetupPhases {
-    /// Shrinking balls: one branch-and-bound search per vertex, over the cores.
+    /// Shrinking balls (Ma et al.: a few nearest-neighbour queries per vertex), over the
+    /// cores.
     pub medial: Duration,
     /// Dropping medial points outside a closed surface (its inside test: build and
     /// queries).
@@ -136,7 +137,7 @@ pub struct SetupPhases {
     /// The Laplacian's and the normal matrix's sparsity patterns, the fill-reducing
     /// ordering.
     pub pattern: Duration,
-    /// The symbolic Cholesky factorisation.
+    /// The symbolic Cholesky factorisation, and the factor's allocation.
     pub symbolic: Duration,
 }
 
@@ -421,7 +422,7 @@ fn contract_graph(
     )
     .map_err(|e| Error::FirstStep(format!("symbolic factorisation: {e:?}")))?;
     // The factor's values and the work space, allocated once: a fresh 55 MB factor per
-    // iteration (koala_100k) cost a third of each factorisation in page faults.
+    // iteration (koala_100k) cost about a fifth of each factorisation in page faults.
     let mut factor: Vec<Real> = Vec::new();
     factor
         .try_reserve_exact(symbolic.len_val())

@@ -62,7 +62,7 @@ pub fn run(
             eprintln!("xtask: {} not found, left out of the series", p.display());
         }
     }
-    let tmp = std::env::temp_dir().join(format!("meshrig-bench-{}", std::process::id()));
+    let tmp = bench_dir().join(format!("meshrig-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
     println!("| mesh | stage | wall s | peak MiB | output MiB |");
     println!("|---|---|---:|---:|---:|");
@@ -96,6 +96,21 @@ pub fn run(
     };
     let _ = std::fs::remove_dir_all(&tmp);
     result
+}
+
+/// Where the series writes its frames: `MESHRIG_BENCH_TMP`, else `/dev/shm` (memory: the
+/// stages' own time, as in a pipe — the first write of a 130 MB frame to a virtual
+/// machine's disk cost 0.1–1.2 s of kernel time, more than some stages), else the
+/// system's temporary folder.
+fn bench_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("MESHRIG_BENCH_TMP") {
+        return PathBuf::from(d);
+    }
+    let shm = Path::new("/dev/shm");
+    if shm.is_dir() && std::fs::metadata(shm).is_ok_and(|m| !m.permissions().readonly()) {
+        return shm.to_path_buf();
+    }
+    std::env::temp_dir()
 }
 
 /// CGAL's skeleton driver: `MESHRIG_CGAL_SKEL`, else `target/peers/cgal_skel`, built from

@@ -64,36 +64,39 @@ pub fn run(
     }
     let tmp = bench_dir().join(format!("meshrig-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
-    println!("| mesh | stage | wall s | peak MiB | output MiB |");
-    println!("|---|---|---:|---:|---:|");
-    for mesh in &meshes {
-        let mut input = mesh.clone();
-        for stage in &stages {
-            let out = tmp.join(format!("{stage}.bin"));
-            let (secs, peak) = time_stage(&bin.join(stage), &input, &out)?;
-            let size =
-                std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / (1 << 20) as f64;
-            let name = mesh.file_name().unwrap().to_string_lossy();
-            let peak = peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"));
-            println!("| {name} | {stage} | {secs:.2} | {peak} | {size:.1} |");
-            if *stage == "skinweights" {
-                // The other writer, on the same rig.
-                let glb = tmp.join("gltf-write.glb");
-                let (secs, peak) = time_stage(&bin.join("gltf-write"), &out, &glb)?;
+    // The frames are removed whatever happens (in /dev/shm they hold memory until reboot).
+    let result = (|| -> Result<(), String> {
+        println!("| mesh | stage | wall s | peak MiB | output MiB |");
+        println!("|---|---|---:|---:|---:|");
+        for mesh in &meshes {
+            let mut input = mesh.clone();
+            for stage in &stages {
+                let out = tmp.join(format!("{stage}.bin"));
+                let (secs, peak) = time_stage(&bin.join(stage), &input, &out)?;
                 let size =
-                    std::fs::metadata(&glb).map(|m| m.len()).unwrap_or(0) as f64 / (1 << 20) as f64;
+                    std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / (1 << 20) as f64;
+                let name = mesh.file_name().unwrap().to_string_lossy();
                 let peak = peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"));
-                println!("| {name} | gltf-write | {secs:.2} | {peak} | {size:.1} |");
+                println!("| {name} | {stage} | {secs:.2} | {peak} | {size:.1} |");
+                if *stage == "skinweights" {
+                    // The other writer, on the same rig.
+                    let glb = tmp.join("gltf-write.glb");
+                    let (secs, peak) = time_stage(&bin.join("gltf-write"), &out, &glb)?;
+                    let size = std::fs::metadata(&glb).map(|m| m.len()).unwrap_or(0) as f64
+                        / (1 << 20) as f64;
+                    let peak = peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"));
+                    println!("| {name} | gltf-write | {secs:.2} | {peak} | {size:.1} |");
+                }
+                input = out;
             }
-            input = out;
         }
-    }
-    let result = match &cgal {
-        Some(driver) => {
-            compare_with_cgal(&bin, &stages, driver, &data, &tmp, repeats, peer_max_vertices)
+        match &cgal {
+            Some(driver) => {
+                compare_with_cgal(&bin, &stages, driver, &data, &tmp, repeats, peer_max_vertices)
+            }
+            None => Ok(()),
         }
-        None => Ok(()),
-    };
+    })();
     let _ = std::fs::remove_dir_all(&tmp);
     result
 }

@@ -133,10 +133,15 @@ pub(crate) fn build(g: &MeshGraph, resolution: Option<u32>) -> Result<Watertight
         let axis = (0..3).min_by(|&a, &b| ext[a].total_cmp(&ext[b])).unwrap_or(2);
         // A convex outline (a strip, a card) has nothing to rig that its own surface does
         // not show: it is contracted as it is. One with limbs is inflated.
-        if ext[axis] > FLAT || solidity(&grid, axis) > MAX_SOLIDITY {
+        if ext[axis] > FLAT {
             return Err(Refused::Sheet);
         }
-        (grid, origin) = inflate(&grid, origin, h, axis, 0.5 * (bbox.min[axis] + bbox.max[axis]));
+        let seen = outline(&grid, axis);
+        if solidity(&seen) > MAX_SOLIDITY {
+            return Err(Refused::Sheet);
+        }
+        let plane = 0.5 * (bbox.min[axis] + bbox.max[axis]);
+        (grid, origin) = inflate(&seen, grid.dims, origin, h, axis, plane);
         inflated = true;
     }
     make_well_composed(&mut grid);
@@ -338,21 +343,38 @@ fn fill_by_winding(
     Ok(())
 }
 
-/// The area of a flat sheet's outline (its cells seen along `axis`) over its convex
-/// hull's (monotone chain over the cells' corners).
-fn solidity(grid: &Grid, axis: usize) -> Real {
+/// A grid seen along `axis`: the sizes of the other two axes (`b = axis + 1`,
+/// `c = axis + 2`, mod 3) and, per column `ic · nb + ib`, whether it holds a solid cell.
+struct Outline {
+    nb: usize,
+    nc: usize,
+    filled: Vec<bool>,
+}
+
+fn outline(grid: &Grid, axis: usize) -> Outline {
     let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
     let (nb, nc, na) = (grid.dims[b], grid.dims[c], grid.dims[axis]);
-    let mut cells = 0usize;
-    let mut corners: Vec<(i64, i64)> = Vec::new();
+    let mut filled = vec![false; nb * nc];
     for ic in 0..nc {
         for ib in 0..nb {
-            let filled = (0..na).any(|ia| {
+            filled[ic * nb + ib] = (0..na).any(|ia| {
                 let mut i = [0; 3];
                 (i[axis], i[b], i[c]) = (ia, ib, ic);
                 grid.solid[grid.at(i[0], i[1], i[2])]
             });
-            if filled {
+        }
+    }
+    Outline { nb, nc, filled }
+}
+
+/// The area of a flat sheet's outline over its convex hull's (monotone chain over the
+/// cells' corners).
+fn solidity(seen: &Outline) -> Real {
+    let mut cells = 0usize;
+    let mut corners: Vec<(i64, i64)> = Vec::new();
+    for ic in 0..seen.nc {
+        for ib in 0..seen.nb {
+            if seen.filled[ic * seen.nb + ib] {
                 cells += 1;
                 let (x, y) = (ib as i64, ic as i64);
                 corners.extend([(x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1)]);
@@ -396,29 +418,25 @@ fn solidity(grid: &Grid, axis: usize) -> Real {
     }
 }
 
-/// A flat sheet's cells (a layer or two across `axis`, at `plane`) as a pillow: its
-/// outline in the other two axes, each column as thick as twice its depth inside the
-/// outline (a chamfer distance transform, cells of 1 and √2). Contraction flattens it
-/// to an even two-sided sheet at once, whose collapse finds the outline's limbs: the
-/// alligator's two legs get chains (a round profile, 2 √(d (2R − d)) in a limb of
-/// half-width R, swallowed its front leg into the fatter body). Returns
-/// the new grid (deeper along `axis`) and its origin.
-fn inflate(grid: &Grid, origin: Vec3, h: Real, axis: usize, plane: Real) -> (Grid, Vec3) {
+/// A flat sheet (a layer or two of cells across `axis`, at `plane`; `seen` along `axis`,
+/// `dims` its grid's) as a pillow: its outline in the other two axes, each column as
+/// thick as twice its depth inside the outline (a chamfer distance transform, cells of 1
+/// and √2). Contraction flattens it to an even two-sided sheet at once, whose collapse
+/// finds the outline's limbs: the alligator's two legs get chains (a round profile,
+/// 2 √(d (2R − d)) in a limb of half-width R, swallowed its front leg into the fatter
+/// body). Returns the new grid (deeper along `axis`) and its origin.
+fn inflate(
+    seen: &Outline,
+    dims: [usize; 3],
+    origin: Vec3,
+    h: Real,
+    axis: usize,
+    plane: Real,
+) -> (Grid, Vec3) {
     let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
-    let (nb, nc, na) = (grid.dims[b], grid.dims[c], grid.dims[axis]);
-    let at = |ib: usize, ic: usize, ia: usize| {
-        let mut i = [0; 3];
-        (i[axis], i[b], i[c]) = (ia, ib, ic);
-        grid.at(i[0], i[1], i[2])
-    };
-    let mut depth = vec![0.0_f64; nb * nc];
-    for ic in 0..nc {
-        for ib in 0..nb {
-            if (0..na).any(|ia| grid.solid[at(ib, ic, ia)]) {
-                depth[ic * nb + ib] = Real::INFINITY;
-            }
-        }
-    }
+    let (nb, nc) = (seen.nb, seen.nc);
+    let mut depth: Vec<Real> =
+        seen.filled.iter().map(|&f| if f { Real::INFINITY } else { 0.0 }).collect();
     let diagonal = std::f64::consts::SQRT_2;
     for pass in 0..2 {
         let order: Vec<usize> =
@@ -444,7 +462,7 @@ fn inflate(grid: &Grid, origin: Vec3, h: Real, axis: usize, plane: Real) -> (Gri
     }
     let deepest = depth.iter().copied().filter(|d| d.is_finite()).fold(0.0, Real::max);
     let half = deepest.ceil() as usize + 1 + PAD;
-    let mut dims = grid.dims;
+    let mut dims = dims;
     dims[axis] = 2 * half + 1;
     let mut new_origin = origin;
     new_origin[axis] = plane - (half as Real + 0.5) * h;

@@ -430,6 +430,9 @@ pub struct BodyReport {
     /// to give each named chain its joints.
     pub merged: u64,
     pub added: u64,
+    /// Chains split in two because they were two legs modelled touching along their
+    /// length (a stretching cat's front legs).
+    pub split: u64,
 }
 
 /// A mirror plane `dot(p − point, normal) = 0` (user units) and its residual: the mean

@@ -528,10 +528,11 @@ fn skeleton_of(
     let mut body = None;
     if options.joints.is_none() && !options.keep_curve_skeleton {
         let given = options.up_axis.is_some() || g.source.up_axis.is_some();
+        // How thick the body is at each vertex (a quadruped's head is its thicker end).
+        let radius: Vec<Real> = orig.iter().zip(cpos.iter()).map(|(&p, &q)| dist(p, q)).collect();
         let named = naming::name_skeleton(
             joints,
-            orig,
-            g.normalization,
+            naming::BodyMesh { orig, radius: &radius, norm: g.normalization },
             (up_axis, given),
             used.as_ref(),
             options.kind,

@@ -174,6 +174,8 @@ fn name_of(role: Role, scheme: Scheme, kind: BodyKind) -> String {
 struct Tree<'a> {
     /// The welded vertices (normalised).
     orig: &'a [Vec3],
+    /// Each welded vertex's distance from its contracted place: the body's thickness there.
+    radius: &'a [Real],
     pos: Vec<Vec3>,
     adj: Vec<BTreeSet<usize>>,
     vertices: Vec<Vec<u32>>,
@@ -185,7 +187,12 @@ struct Tree<'a> {
 }
 
 impl<'a> Tree<'a> {
-    fn new(joints: &[Joint], orig: &'a [Vec3], norm: Normalization) -> Tree<'a> {
+    fn new(
+        joints: &[Joint],
+        orig: &'a [Vec3],
+        radius: &'a [Real],
+        norm: Normalization,
+    ) -> Tree<'a> {
         let n = joints.len();
         let mut adj = vec![BTreeSet::new(); n];
         for (k, j) in joints.iter().enumerate() {
@@ -196,6 +203,7 @@ impl<'a> Tree<'a> {
         }
         Tree {
             orig,
+            radius,
             pos: joints.iter().map(|j| norm.to_normalized(j.position)).collect(),
             adj,
             vertices: joints.iter().map(|j| j.vertices.clone()).collect(),
@@ -301,6 +309,31 @@ impl<'a> Tree<'a> {
         self.vertices.push(Vec::new());
         self.names.push(String::new());
         self.volume.push(0.0);
+        self.removed.push(false);
+        self.role.push(None);
+        k
+    }
+
+    /// How thick the body is in `k`'s region: its vertices' median radius (0 for fewer
+    /// than three vertices).
+    fn thickness(&self, k: usize) -> Real {
+        let mut r: Vec<Real> = self.vertices[k].iter().map(|&v| self.radius[v as usize]).collect();
+        if r.len() < 3 {
+            return 0.0;
+        }
+        let mid = r.len() / 2;
+        *r.select_nth_unstable_by(mid, Real::total_cmp).1
+    }
+
+    /// A new joint at `p` hanging from `parent`, standing for `vertices`.
+    fn add(&mut self, parent: usize, p: Vec3, vertices: Vec<u32>, volume: Real) -> usize {
+        let k = self.len();
+        self.pos.push(p);
+        self.adj.push(BTreeSet::from([parent]));
+        self.adj[parent].insert(k);
+        self.vertices.push(vertices);
+        self.names.push(format!("joint_{k}"));
+        self.volume.push(volume);
         self.removed.push(false);
         self.role.push(None);
         k
@@ -533,6 +566,9 @@ fn apply_chain(
             tree.vertices[o].push(v);
         }
     }
+    // (Not a vertex nearer to a third joint — the other front leg, where two legs were one
+    // chain.)
+    let live: Vec<usize> = (0..tree.len()).filter(|&j| !tree.removed[j]).collect();
     for &k in &split {
         let q = owners.iter().position(|&o| o == k).expect("a split joint is named");
         let mut taken = Vec::new();
@@ -541,7 +577,10 @@ fn apply_chain(
             let mut keep = Vec::new();
             for &v in &tree.vertices[o] {
                 let p = orig_point(tree, v);
-                if dist(p, pk) < dist(p, po) {
+                let dk = dist(p, pk);
+                if dk < dist(p, po)
+                    && live.iter().all(|&j| j == k || j == o || dist(p, tree.pos[j]) >= dk)
+                {
                     taken.push(v)
                 } else {
                     keep.push(v)
@@ -972,15 +1011,33 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
                             ends[e] = Some((c, reach));
                         }
                     }
-                    // The head is the heavier end.
+                    // The head is the thicker end: beyond each junction, of all its
+                    // branches but the back and the legs, the thickest joint's region (the
+                    // median distance of its vertices from where they contracted to: a
+                    // head's radius; a tail is thin). Joints put in at a limb's socket or
+                    // split into a bone (no volume of their own) do not count: a tail's
+                    // socket's region is the rump's. (Joints' places would mislead: a head
+                    // may have one joint only, near the face.)
                     let mass = |e: usize| {
-                        ends[e].map_or(0.0, |(c, _)| {
-                            let junction = [rear, front][e];
-                            let first = tree.path(junction, c)[1];
-                            beyond(tree, first, junction).iter().map(|&k| tree.volume[k]).sum()
-                        })
+                        let (junction, other) = [(rear, front), (front, rear)][e];
+                        let back = tree.path(junction, other)[1];
+                        let legs: Vec<usize> =
+                            legs.iter().map(|&(_, leaf)| tree.path(junction, leaf)[1]).collect();
+                        tree.adj[junction]
+                            .iter()
+                            .filter(|&&b| b != back && !legs.contains(&b))
+                            .flat_map(|&b| beyond(tree, b, junction))
+                            .filter(|&k| tree.volume[k] > 0.0)
+                            .map(|k| tree.thickness(k))
+                            .fold(0.0, Real::max)
                     };
-                    let head_at_front = mass(1) >= mass(0);
+                    let (m0, m1) = (mass(0), mass(1));
+                    let head_at_front = m1 >= m0;
+                    // Ends alike (within 10 %) cannot tell the head from the tail.
+                    let telling = match m0.max(m1) {
+                        m if m > 0.0 => ramp(m / m0.min(m1), 1.1, 1.3),
+                        _ => 0.6,
+                    };
                     let (hips, chest, hind, fore, head, tail) = if head_at_front {
                         (
                             rear,
@@ -1003,47 +1060,60 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
                     let forward = unit(level(sub(tree.pos[chest], tree.pos[hips]), up))?;
                     let frame = Frame { up, forward };
                     let left = frame.left();
-                    let side_of = |k: usize, base: usize| {
-                        if dot(sub(tree.pos[k], tree.pos[base]), left) > 0.0 {
-                            Side::Left
+                    // Of a pair, the leg farther to the body's left is the left one.
+                    let sides = |a: usize, b: usize| {
+                        if dot(sub(tree.pos[a], tree.pos[b]), left) > 0.0 {
+                            (Side::Left, Side::Right)
                         } else {
-                            Side::Right
+                            (Side::Right, Side::Left)
                         }
                     };
                     let sep =
                         dot(sub(tree.pos[front], tree.pos[rear]), axis).abs() / length.max(1e-300);
-                    let drop = |base: usize, leaf: usize| h(base) - h(leaf);
+                    // A leg drops from its junction to its lowest joint (a paw's tip may
+                    // curl up).
+                    let drop = |base: usize, leaf: usize| {
+                        let low = tree.path(base, leaf)[1..]
+                            .iter()
+                            .map(|&k| h(k))
+                            .fold(Real::INFINITY, Real::min);
+                        h(base) - low
+                    };
+                    // Each pair's drop is its shorter leg's. One pair stands under the body;
+                    // the other may reach forward or back (a stretching cat's front legs
+                    // lie along the ground under a lowered chest), but not up.
+                    let pair_drop = |p: usize| {
+                        drop(legs[2 * p].0, legs[2 * p].1)
+                            .min(drop(legs[2 * p + 1].0, legs[2 * p + 1].1))
+                    };
+                    let (d0, d1) = (pair_drop(0), pair_drop(1));
                     let conf = [
                         ramp(sep, 0.05, 0.12),
                         ramp(ratio(len[0], len[1]), 0.6, 0.9),
                         ramp(ratio(len[2], len[3]), 0.6, 0.9),
-                        ramp(
-                            legs.iter().map(|&(b, l)| drop(b, l)).fold(Real::INFINITY, Real::min),
-                            0.1,
-                            0.25,
-                        ),
+                        ramp(d0.max(d1), 0.1, 0.25),
+                        ramp(d0.min(d1), 0.02, 0.06),
                         if head.is_some() { 1.0 } else { 0.6 },
+                        telling,
                         // The back is level, not upright (that would be a biped's spine).
                         ramp(
                             norm(level(unit(sub(tree.pos[chest], tree.pos[hips]))?, up)),
                             0.5,
                             0.7,
                         ),
-                    ]
-                    .into_iter()
-                    .fold(1.0, Real::min);
+                    ];
+                    let conf = conf.into_iter().fold(1.0, Real::min);
                     if best.as_ref().is_some_and(|b| b.confidence >= conf) {
                         continue;
                     }
+                    let (h0, h1) = sides(hind[0], hind[1]);
+                    let (f0, f1) = sides(fore[0], fore[1]);
                     let limbs = vec![
-                        (hips, hind[0], side_of(hind[0], hips), false),
-                        (hips, hind[1], side_of(hind[1], hips), false),
-                        (chest, fore[0], side_of(fore[0], chest), true),
-                        (chest, fore[1], side_of(fore[1], chest), true),
+                        (hips, hind[0], h0, false),
+                        (hips, hind[1], h1, false),
+                        (chest, fore[0], f0, true),
+                        (chest, fore[1], f1, true),
                     ];
-                    if limbs[0].2 == limbs[1].2 || limbs[2].2 == limbs[3].2 {
-                        continue;
-                    }
                     best = Some(Body {
                         kind: BodyKind::Quadruped,
                         confidence: conf,
@@ -1061,6 +1131,122 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
         }
     }
     best
+}
+
+/// How many times wider across the body than the other ground chains (their median) a
+/// ground chain on the body's middle must be to be two legs modelled touching.
+const FUSED_WIDTH: Real = 1.6;
+
+/// Two legs modelled touching along their length (the stretching cat's front legs lie
+/// side by side to the paws) contract to one chain on the body's middle, as wide across
+/// the body as two legs. Such a ground chain — from its leaf to the first branching, at
+/// least [`FUSED_WIDTH`] × as wide across as the other ground chains' median (the width
+/// of its joints' vertices from the 10th to the 90th percentile), its middle within a
+/// quarter of that width from the body's middle — is split into two chains, one on each
+/// side: each joint's vertices go to the side they lie on, and each side's joint stands
+/// at its vertices' mean across the body (along the chain it keeps the joint's place).
+/// `across` is the mirror plane's normal when there is one, else level and square to the
+/// body's long axis. Returns how many chains were split.
+fn split_fused_legs(tree: &mut Tree, up: Vec3, lateral: Option<Vec3>) -> usize {
+    let orig = tree.orig;
+    let Some(across) = lateral.or_else(|| long_axis(orig, up).map(|a| cross(up, a))) else {
+        return 0;
+    };
+    let (lo, hi) = extent(orig, up);
+    let ground = ground_leaves(tree, up, lo, hi);
+    if ground.len() < 3 {
+        return 0;
+    }
+    let s = |v: u32| dot(orig[v as usize], across);
+    // From a leaf to the joint before the first branching, leaf first.
+    let chain_of = |leaf: usize| {
+        let mut chain = vec![leaf];
+        let mut prev = leaf;
+        let mut x = *tree.adj[leaf].iter().next()?;
+        while tree.adj[x].len() == 2 {
+            chain.push(x);
+            let next = *tree.adj[x].iter().find(|&&b| b != prev)?;
+            prev = x;
+            x = next;
+        }
+        (tree.adj[x].len() > 2).then_some((chain, x))
+    };
+    // Vertices' spread across the body (10th to 90th percentile) and their middle (median).
+    let spread = |vs: &mut dyn Iterator<Item = u32>| {
+        let mut c: Vec<Real> = vs.map(s).collect();
+        if c.len() < 8 {
+            return None;
+        }
+        c.sort_by(Real::total_cmp);
+        let q = |f: Real| c[((c.len() - 1) as Real * f).round() as usize];
+        Some((q(0.9) - q(0.1), q(0.5)))
+    };
+    // A limb is as thick as its narrowest joint's region (the socket's is the hip's width);
+    // its middle is all its vertices' median.
+    let spread = |chain: &[usize]| {
+        let width = chain
+            .iter()
+            .filter_map(|&k| spread(&mut tree.vertices[k].iter().copied()).map(|w| w.0))
+            .fold(Real::INFINITY, Real::min);
+        let (_, middle) =
+            spread(&mut chain.iter().flat_map(|&k| tree.vertices[k].iter().copied()))?;
+        Some((width, middle))
+    };
+    let chains: Vec<(Vec<usize>, usize, Real, Real)> = ground
+        .iter()
+        .filter_map(|&leaf| {
+            let (chain, junction) = chain_of(leaf)?;
+            let (width, middle) = spread(&chain)?;
+            Some((chain, junction, width, middle))
+        })
+        .collect();
+    if chains.len() < 3 {
+        return 0;
+    }
+    let body_middle = orig.iter().map(|&p| dot(p, across)).sum::<Real>() / orig.len() as Real;
+    let mut split = 0;
+    for (i, (chain, junction, width, middle)) in chains.iter().enumerate() {
+        let mut others: Vec<Real> =
+            chains.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, c)| c.2).collect();
+        others.sort_by(Real::total_cmp);
+        let typical = others[others.len() / 2];
+        if !(*width >= FUSED_WIDTH * typical) || (middle - body_middle).abs() > 0.25 * width {
+            continue;
+        }
+        // Each side's offset from the chain's middle: the mean of its vertices'.
+        let offset = |near: bool| {
+            let (sum, n) = chain
+                .iter()
+                .flat_map(|&k| tree.vertices[k].iter().map(|&v| s(v) - middle))
+                .filter(|&d| (d >= 0.0) == near)
+                .fold((0.0, 0usize), |(a, n), d| (a + d, n + 1));
+            sum / n.max(1) as Real
+        };
+        let (dn, df) = (offset(true), offset(false));
+        // A tip of a few vertices (a paw's last curl) is too small to split: it merges into
+        // the joint before it.
+        let mut chain = chain.clone();
+        while chain.len() > 1 && tree.vertices[chain[0]].len() < 8 {
+            tree.merge(chain[0], chain[1]);
+            chain.remove(0);
+        }
+        // From the junction outwards: each joint keeps one side, a twin takes the other,
+        // each moved across by its side's offset.
+        let mut parent = *junction;
+        for &k in chain.iter().rev() {
+            let (near, far): (Vec<u32>, Vec<u32>) =
+                tree.vertices[k].iter().partition(|&&v| s(v) >= *middle);
+            let p = tree.pos[k];
+            let volume = 0.5 * tree.volume[k];
+            tree.pos[k] = add(p, scale(across, dn));
+            tree.volume[k] = volume;
+            tree.vertices[k] = near;
+            let twin = tree.add(parent, add(p, scale(across, df)), far, volume);
+            parent = twin;
+        }
+        split += 1;
+    }
+    split
 }
 
 /// A hand: a joint (the palm) with four or more branches that are fingers — chains of
@@ -1124,15 +1310,23 @@ pub const UNUSUAL_UP_CONFIDENCE: Real = 0.95;
 pub const MAX_JOINTS: usize = 600;
 pub const MAX_LEAVES: usize = 80;
 
-/// Classifies `joints` (user units; regions over the welded vertices `orig`, normalised)
-/// and, for a biped or quadruped, names them by `scheme` (see the module docs). `up` is the
-/// up axis (0..3) and whether the file or the user gave it (else every axis direction is
-/// tried); `lateral` the mirror plane's normal when the skeleton was made symmetric.
+/// The mesh the joints' regions are over.
+pub(crate) struct BodyMesh<'a> {
+    /// The welded vertices, normalised.
+    pub orig: &'a [Vec3],
+    /// Each welded vertex's distance from its contracted place.
+    pub radius: &'a [Real],
+    pub norm: Normalization,
+}
+
+/// Classifies `joints` (user units; regions over `mesh`) and, for a biped or quadruped,
+/// names them by `scheme` (see the module docs). `up` is the up axis (0..3) and whether the
+/// file or the user gave it (else every axis direction is tried); `lateral` the mirror
+/// plane's normal when the skeleton was made symmetric.
 /// `None` when `choice` is [`KindChoice::None`].
 pub(crate) fn name_skeleton(
     joints: Vec<Joint>,
-    orig: &[Vec3],
-    norm: Normalization,
+    mesh: BodyMesh<'_>,
     up: (usize, bool),
     plane: Option<&MirrorPlane>,
     choice: KindChoice,
@@ -1141,7 +1335,8 @@ pub(crate) fn name_skeleton(
     if choice == KindChoice::None || joints.len() < 3 {
         return Err(joints);
     }
-    let tree = Tree::new(&joints, orig, norm);
+    let BodyMesh { orig, radius, norm } = mesh;
+    let tree = Tree::new(&joints, orig, radius, norm);
     // The classifiers walk paths between pairs of leaves: a tree far larger than any body's
     // (a triangle soup's thousands of joints) is not a body, and is not searched.
     if joints.len() > MAX_JOINTS || tree.leaves().len() > MAX_LEAVES {
@@ -1204,16 +1399,50 @@ pub(crate) fn name_skeleton(
     // Two branchings a short bone apart (the arms off two neighbouring spine joints, the
     // legs off two joints of the pelvis) are one junction to an animator: when the tree as
     // it is fits no body, they are merged and the search runs again.
+    let mut merged = None;
     if best.as_ref().is_none_or(|b| b.confidence < MIN_CONFIDENCE) {
-        let mut merged = tree.clone();
-        if merge_close_junctions(&mut merged, JUNCTION_GAP) > 0 {
-            if let Some(b) = search(&merged) {
+        let mut m = tree.clone();
+        if merge_close_junctions(&mut m, JUNCTION_GAP) > 0 {
+            if let Some(b) = search(&m) {
                 if best.as_ref().is_none_or(|x| b.confidence > x.confidence) {
                     best = Some(b);
-                    tree = merged;
+                    tree = m.clone();
+                }
+            }
+            merged = Some(m);
+        }
+    }
+    // Two legs modelled touching are one wide chain: when still no body fits, such chains
+    // are split in two (in the tree as it is, then with close branchings merged) and the
+    // search runs again.
+    let mut fused = 0;
+    let mut chosen = None;
+    if choice != KindChoice::Biped && best.as_ref().is_none_or(|b| b.confidence < MIN_CONFIDENCE) {
+        'trees: for base in std::iter::once(&tree).chain(merged.as_ref()) {
+            for &u in &ups {
+                let mut split = base.clone();
+                let lateral = plane.map(|p| p.normal).filter(|n| dot(*n, u).abs() < 0.3);
+                let n = split_fused_legs(&mut split, u, lateral);
+                if n == 0 {
+                    continue;
+                }
+                let Some(b) = search(&split).filter(|b| b.kind == BodyKind::Quadruped) else {
+                    continue;
+                };
+                if best.as_ref().is_none_or(|x| b.confidence > x.confidence) {
+                    let done = b.confidence >= MIN_CONFIDENCE;
+                    best = Some(b);
+                    fused = n as u64;
+                    chosen = Some(split);
+                    if done {
+                        break 'trees;
+                    }
                 }
             }
         }
+    }
+    if let Some(split) = chosen {
+        tree = split;
     }
     let forced = choice != KindChoice::Auto;
     let body = match best.filter(|b| forced || b.confidence >= MIN_CONFIDENCE) {
@@ -1226,7 +1455,9 @@ pub(crate) fn name_skeleton(
             return Ok(unnamed(joints, kind, confidence, up.0));
         }
     };
-    Ok(apply(tree, body, norm, scheme, plane))
+    let mut named = apply(tree, body, norm, scheme, plane);
+    named.report.split = fused;
+    Ok(named)
 }
 
 /// Branchings at most this far apart (normalised: a fraction of the diagonal) count as
@@ -1265,6 +1496,7 @@ fn unnamed(joints: Vec<Joint>, kind: BodyKind, confidence: Real, up: usize) -> N
         scheme: String::new(),
         merged: 0,
         added: 0,
+        split: 0,
     };
     let new_index = (0..joints.len() as u32).collect();
     Named { joints, new_index, pairs: Vec::new(), report }
@@ -1516,6 +1748,7 @@ fn apply(
         scheme: scheme.name().to_string(),
         merged,
         added,
+        split: 0,
     };
     Named { joints, new_index, pairs, report }
 }
@@ -1581,17 +1814,11 @@ mod tests {
         }
         let orig: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
         let start = std::time::Instant::now();
-        let named = name_skeleton(
-            joints,
-            &orig,
-            Normalization::IDENTITY,
-            (1, true),
-            None,
-            KindChoice::Auto,
-            Scheme::Mixamo,
-        )
-        .ok()
-        .unwrap();
+        let radius = vec![0.0; orig.len()];
+        let mesh = BodyMesh { orig: &orig, radius: &radius, norm: Normalization::IDENTITY };
+        let named = name_skeleton(joints, mesh, (1, true), None, KindChoice::Auto, Scheme::Mixamo)
+            .ok()
+            .unwrap();
         assert_eq!(named.report.kind, BodyKind::Other);
         assert_eq!(named.joints.len(), 4003);
         assert!(start.elapsed().as_secs() < 10);
@@ -1611,7 +1838,8 @@ mod tests {
             joints.push(joint(p, Some(k as u32)));
         }
         let orig: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
-        let tree = Tree::new(&joints, &orig, Normalization::IDENTITY);
+        let radius = vec![0.0; orig.len()];
+        let tree = Tree::new(&joints, &orig, &radius, Normalization::IDENTITY);
         let path = [1, 2, 3, 4, 5];
         // Names at 0.1, 0.5 (the bend), 1: the bend joint (3, at fraction 0.5) is kept.
         let slots = align(&tree, 0, &path, &[0.1, 0.5, 1.0]);

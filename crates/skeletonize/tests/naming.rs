@@ -233,6 +233,63 @@ fn quadrupeds_are_recognised_and_face_their_heads() {
     }
 }
 
+/// The bundled stretching cat's front legs touch from the chest to the paws, so they
+/// contract to one chain, twice as wide across the body as a hind leg. That chain is split
+/// in two: the cat is a quadruped facing its head (−x), with both front legs named, one on
+/// each side — their paws apart across the body by at least a third of the fused paws'
+/// width, and each front leg's joints standing for vertices on its own side.
+#[test]
+fn front_legs_modelled_touching_become_two_legs() {
+    let s = skeleton_of(&test_data::fixture("cat_lowres.obj"), &Options::default());
+    let body = s.report.body.clone().unwrap();
+    assert_eq!(body.kind, BodyKind::Quadruped, "{body:?}");
+    assert_eq!(body.split, 1, "{body:?}");
+    assert!(body.forward[0] < -0.9, "the cat's head is at -x: {body:?}");
+    assert_eq!(s.joints[0].name, "Hips");
+    for side in ["Left", "Right"] {
+        for n in ["UpLeg", "Leg", "Foot", "Shoulder", "Arm", "ForeArm", "Hand", "Hand_End"] {
+            index(&s, &format!("{side}{n}"));
+        }
+    }
+    assert!(dot(sub(at(&s, "Head"), at(&s, "Hips")), body.forward) > 0.0);
+    let left = cross(body.up, body.forward);
+    let g = &s.contracted.graph;
+    let across = |v: u32| dot(g.normalization.to_user(g.welded.positions[v as usize]), left);
+    let (l, r) = (at(&s, "LeftHand_End"), at(&s, "RightHand_End"));
+    let middle = 0.5 * (dot(l, left) + dot(r, left));
+    // The fused paws' width across: their sole's extent.
+    let paws = rig_geom::scale(rig_geom::add(l, r), 0.5);
+    let sole: Vec<Real> = {
+        let p: Vec<Vec3> = g.welded.positions.iter().map(|&q| g.normalization.to_user(q)).collect();
+        let lo = p.iter().map(|q| dot(*q, body.up)).fold(Real::INFINITY, Real::min);
+        let hi = p.iter().map(|q| dot(*q, body.up)).fold(Real::NEG_INFINITY, Real::max);
+        p.iter()
+            .filter(|q| dot(**q, body.up) <= lo + 0.1 * (hi - lo))
+            .filter(|q| dot(sub(**q, paws), body.forward).abs() < 0.1 * (hi - lo))
+            .map(|q| dot(*q, left))
+            .collect()
+    };
+    let width = sole.iter().copied().fold(Real::NEG_INFINITY, Real::max)
+        - sole.iter().copied().fold(Real::INFINITY, Real::min);
+    let gap = dot(sub(l, r), left);
+    eprintln!("cat: front paws {gap:.3} apart across, the fused paws {width:.3} wide");
+    assert!(gap > width / 3.0, "front paws {gap:.3} apart, the paws {width:.3} wide");
+    // Each front leg's regions lie on its side of the two paws' middle.
+    let children = rig_ir::children_of(&s.joints);
+    for (side, sign) in [("Left", 1.0), ("Right", -1.0)] {
+        let mut stack = vec![index(&s, &format!("{side}Arm"))];
+        let (mut on, mut all) = (0usize, 0usize);
+        while let Some(k) = stack.pop() {
+            for &v in &s.joints[k].vertices {
+                all += 1;
+                on += usize::from(sign * (across(v) - middle) > 0.0);
+            }
+            stack.extend(&children[k]);
+        }
+        assert!(all > 0 && on as Real >= 0.9 * all as Real, "{side}: {on} of {all} on its side");
+    }
+}
+
 /// Hands are hands; a fish and a rubber duck are none of the three.
 #[test]
 fn hands_and_other_bodies_are_told_apart() {

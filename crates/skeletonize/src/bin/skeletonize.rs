@@ -221,12 +221,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 String::new()
             } else {
                 format!(
-                    ", up {}, facing {}, {} names, {} joints merged and {} added along named chains",
+                    ", up {}, facing {}, {} names, {} joints merged and {} added along named chains{}",
                     axis(b.up),
                     axis(b.forward),
                     b.scheme,
                     b.merged,
-                    b.added
+                    b.added,
+                    match b.split {
+                        0 => String::new(),
+                        n => format!(
+                            ", {n} chain{} of two legs modelled touching split in two",
+                            if n == 1 { "" } else { "s" }
+                        ),
+                    }
                 )
             }
         ));

@@ -195,10 +195,12 @@ pub fn run_with_progress(
     options: &Options,
     progress: &mut dyn FnMut(&'static str, f64),
 ) -> Result<Skeleton, Error> {
+    // A flat cut-out is flat in the user's mesh, not in its inflated proxy.
+    let flat = facing(&contracted.graph.welded.positions, &contracted.graph.welded.triangles);
     let Some((px, pg)) =
         contracted.proxy.as_ref().and_then(|px| px.graph.as_deref().map(|pg| (px, pg)))
     else {
-        return skeleton_of(contracted, options, progress);
+        return skeleton_of(contracted, options, flat, progress);
     };
     let (n0, pn) = (contracted.graph.normalization, pg.normalization);
     let view = Contracted {
@@ -210,7 +212,7 @@ pub fn run_with_progress(
         kept_iterations: Vec::new(),
         proxy: None,
     };
-    let on_proxy = skeleton_of(view, options, progress)?;
+    let on_proxy = skeleton_of(view, options, flat, progress)?;
     let joint_of_vertex: Vec<u32> =
         px.vertex_of.iter().map(|&q| on_proxy.joint_of_vertex[q as usize]).collect();
     let mut joints = on_proxy.joints;
@@ -223,9 +225,11 @@ pub fn run_with_progress(
     Ok(Skeleton { contracted, joints, joint_of_vertex, report: on_proxy.report })
 }
 
+/// `flat`: the way the user's mesh faces when it is a flat cut-out ([`facing`]).
 fn skeleton_of(
     contracted: Contracted,
     options: &Options,
+    flat: Option<Vec3>,
     progress: &mut dyn FnMut(&'static str, f64),
 ) -> Result<Skeleton, Error> {
     let up_axis = options
@@ -532,7 +536,7 @@ fn skeleton_of(
         let radius: Vec<Real> = orig.iter().zip(cpos.iter()).map(|(&p, &q)| dist(p, q)).collect();
         let named = naming::name_skeleton(
             joints,
-            naming::BodyMesh { orig, radius: &radius, norm: g.normalization },
+            naming::BodyMesh { orig, radius: &radius, flat, norm: g.normalization },
             (up_axis, given),
             used.as_ref(),
             options.kind,
@@ -604,6 +608,29 @@ fn skeleton_of(
         body,
     };
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+/// The way a flat mesh faces: its triangles' area-weighted mean normal, when nearly all of
+/// them face that way (90 % of their area, net) and the mesh is thinner along it than 1 %
+/// of the diagonal (the alligator, a cut-out, every z = 0). `v` normalised.
+fn facing(v: &[Vec3], tris: &[[u32; 3]]) -> Option<Vec3> {
+    let (mut sum, mut area) = ([0.0; 3], 0.0);
+    for t in tris {
+        let [a, b, c] = t.map(|i| v[i as usize]);
+        let n = rig_geom::cross(rig_geom::sub(b, a), rig_geom::sub(c, a));
+        sum = rig_geom::add(sum, n);
+        area += rig_geom::norm(n);
+    }
+    let len = rig_geom::norm(sum);
+    if !(area > 0.0) || len < 0.9 * area {
+        return None;
+    }
+    let n = rig_geom::scale(sum, 1.0 / len);
+    let (lo, hi) = v.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), &p| {
+        let d = rig_geom::dot(p, n);
+        (lo.min(d), hi.max(d))
+    });
+    (hi - lo < 0.01).then_some(n)
 }
 
 /// Whether the mesh encloses a volume, so that "inside" means something

@@ -176,6 +176,8 @@ struct Tree<'a> {
     orig: &'a [Vec3],
     /// Each welded vertex's distance from its contracted place: the body's thickness there.
     radius: &'a [Real],
+    /// The way a flat mesh (a cut-out) faces.
+    flat: Option<Vec3>,
     pos: Vec<Vec3>,
     adj: Vec<BTreeSet<usize>>,
     vertices: Vec<Vec<u32>>,
@@ -191,6 +193,7 @@ impl<'a> Tree<'a> {
         joints: &[Joint],
         orig: &'a [Vec3],
         radius: &'a [Real],
+        flat: Option<Vec3>,
         norm: Normalization,
     ) -> Tree<'a> {
         let n = joints.len();
@@ -204,6 +207,7 @@ impl<'a> Tree<'a> {
         Tree {
             orig,
             radius,
+            flat,
             pos: joints.iter().map(|j| norm.to_normalized(j.position)).collect(),
             adj,
             vertices: joints.iter().map(|j| j.vertices.clone()).collect(),
@@ -935,6 +939,9 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
     }
     let h = |k: usize| (dot(tree.pos[k], up) - lo) / height;
     let mut ground = ground_leaves(tree, up, lo, hi);
+    if let Some(facing) = tree.flat.filter(|f| dot(*f, up).abs() < 0.3) {
+        return classify_side_view(tree, orig, up, facing);
+    }
     if ground.len() < 4 {
         return None;
     }
@@ -945,9 +952,6 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
         None => long_axis(orig, up)?,
     };
     let across = cross(up, axis);
-    let (alo, ahi) = extent(orig, axis);
-    let length = ahi - alo;
-    let leaves = tree.leaves();
     let mut best: Option<Body> = None;
     let g = ground.len();
     for i in 0..g {
@@ -975,162 +979,204 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
                     {
                         continue;
                     }
-                    let spine = tree.path(rear, front);
                     if tree.path(rear, r1).contains(&front) || tree.path(front, f1).contains(&rear)
                     {
                         continue;
                     }
-                    let on_spine: BTreeSet<usize> = spine.iter().copied().collect();
-                    let legs = [(rear, r1), (rear, r2), (front, f1), (front, f2)];
-                    let len: Vec<Real> =
-                        legs.iter().map(|&(a, b)| tree.arc(&tree.path(a, b))).collect();
-                    // The ends beyond the junctions: the farthest other leaf attached there.
-                    let mut ends: [Option<(usize, Real)>; 2] = [None, None];
-                    for &c in &leaves {
-                        if four.contains(&c) || on_spine.contains(&c) {
-                            continue;
-                        }
-                        let at = tree.median(c, rear, front);
-                        let e = if at == front {
-                            1
-                        } else if at == rear {
-                            0
-                        } else {
-                            continue;
-                        };
-                        let junction = [rear, front][e];
-                        let p = tree.path(junction, c);
-                        if legs
-                            .iter()
-                            .any(|&(_, leaf)| tree.path(junction, leaf).get(1) == p.get(1))
-                        {
-                            continue;
-                        }
-                        let reach = tree.arc(&p);
-                        if ends[e].is_none_or(|(_, r)| r < reach) {
-                            ends[e] = Some((c, reach));
-                        }
-                    }
-                    // The head is the thicker end: beyond each junction, of all its
-                    // branches but the back and the legs, the thickest joint's region (the
-                    // median distance of its vertices from where they contracted to: a
-                    // head's radius; a tail is thin). Joints put in at a limb's socket or
-                    // split into a bone (no volume of their own) do not count: a tail's
-                    // socket's region is the rump's. (Joints' places would mislead: a head
-                    // may have one joint only, near the face.)
-                    let mass = |e: usize| {
-                        let (junction, other) = [(rear, front), (front, rear)][e];
-                        let back = tree.path(junction, other)[1];
-                        let legs: Vec<usize> =
-                            legs.iter().map(|&(_, leaf)| tree.path(junction, leaf)[1]).collect();
-                        tree.adj[junction]
-                            .iter()
-                            .filter(|&&b| b != back && !legs.contains(&b))
-                            .flat_map(|&b| beyond(tree, b, junction))
-                            .filter(|&k| tree.volume[k] > 0.0)
-                            .map(|k| tree.thickness(k))
-                            .fold(0.0, Real::max)
-                    };
-                    let (m0, m1) = (mass(0), mass(1));
-                    let head_at_front = m1 >= m0;
-                    // Ends alike (within 10 %) cannot tell the head from the tail.
-                    let telling = match m0.max(m1) {
-                        m if m > 0.0 => ramp(m / m0.min(m1), 1.1, 1.3),
-                        _ => 0.6,
-                    };
-                    let (hips, chest, hind, fore, head, tail) = if head_at_front {
-                        (
-                            rear,
-                            front,
-                            [r1, r2],
-                            [f1, f2],
-                            ends[1].map(|e| e.0),
-                            ends[0].map(|e| e.0),
-                        )
-                    } else {
-                        (
-                            front,
-                            rear,
-                            [f1, f2],
-                            [r1, r2],
-                            ends[0].map(|e| e.0),
-                            ends[1].map(|e| e.0),
-                        )
-                    };
-                    let forward = unit(level(sub(tree.pos[chest], tree.pos[hips]), up))?;
-                    let frame = Frame { up, forward };
-                    let left = frame.left();
-                    // Of a pair, the leg farther to the body's left is the left one.
-                    let sides = |a: usize, b: usize| {
-                        if dot(sub(tree.pos[a], tree.pos[b]), left) > 0.0 {
-                            (Side::Left, Side::Right)
-                        } else {
-                            (Side::Right, Side::Left)
-                        }
-                    };
-                    let sep =
-                        dot(sub(tree.pos[front], tree.pos[rear]), axis).abs() / length.max(1e-300);
-                    // A leg drops from its junction to its lowest joint (a paw's tip may
-                    // curl up).
-                    let drop = |base: usize, leaf: usize| {
-                        let low = tree.path(base, leaf)[1..]
-                            .iter()
-                            .map(|&k| h(k))
-                            .fold(Real::INFINITY, Real::min);
-                        h(base) - low
-                    };
-                    // Each pair's drop is its shorter leg's. One pair stands under the body;
-                    // the other may reach forward or back (a stretching cat's front legs
-                    // lie along the ground under a lowered chest), but not up.
-                    let pair_drop = |p: usize| {
-                        drop(legs[2 * p].0, legs[2 * p].1)
-                            .min(drop(legs[2 * p + 1].0, legs[2 * p + 1].1))
-                    };
-                    let (d0, d1) = (pair_drop(0), pair_drop(1));
-                    let conf = [
-                        ramp(sep, 0.05, 0.12),
-                        ramp(ratio(len[0], len[1]), 0.6, 0.9),
-                        ramp(ratio(len[2], len[3]), 0.6, 0.9),
-                        ramp(d0.max(d1), 0.1, 0.25),
-                        ramp(d0.min(d1), 0.02, 0.06),
-                        if head.is_some() { 1.0 } else { 0.6 },
-                        telling,
-                        // The back is level, not upright (that would be a biped's spine).
-                        ramp(
-                            norm(level(unit(sub(tree.pos[chest], tree.pos[hips]))?, up)),
-                            0.5,
-                            0.7,
-                        ),
-                    ];
-                    let conf = conf.into_iter().fold(1.0, Real::min);
-                    if best.as_ref().is_some_and(|b| b.confidence >= conf) {
+                    let Some(body) =
+                        fit_quadruped(tree, orig, up, axis, [rear, front], [&[r1, r2], &[f1, f2]])
+                    else {
                         continue;
+                    };
+                    if best.as_ref().is_none_or(|b| body.confidence > b.confidence) {
+                        best = Some(body);
                     }
-                    let (h0, h1) = sides(hind[0], hind[1]);
-                    let (f0, f1) = sides(fore[0], fore[1]);
-                    let limbs = vec![
-                        (hips, hind[0], h0, false),
-                        (hips, hind[1], h1, false),
-                        (chest, fore[0], f0, true),
-                        (chest, fore[1], f1, true),
-                    ];
-                    best = Some(Body {
-                        kind: BodyKind::Quadruped,
-                        confidence: conf,
-                        reach: 0.0,
-                        frame,
-                        hips,
-                        chest: Some(chest),
-                        limbs,
-                        head,
-                        tail,
-                        hands: Vec::new(),
-                    });
                 }
             }
         }
     }
     best
+}
+
+/// A quadruped drawn from the side: a flat mesh facing `facing` (square to up) shows one
+/// leg of each pair (the alligator cut-out). Two ground leaves along the body, each at the
+/// end of its own chain from a different junction, are its hind and front legs; they are
+/// named on the side the mesh faces (its left when left = up × forward points the way the
+/// mesh faces), the other side's names are absent.
+fn classify_side_view(tree: &Tree, orig: &[Vec3], up: Vec3, facing: Vec3) -> Option<Body> {
+    let (lo, hi) = extent(orig, up);
+    let axis = unit(cross(up, facing))?;
+    let mut ground = ground_leaves(tree, up, lo, hi);
+    let h = |k: usize| dot(tree.pos[k], up);
+    ground.sort_by(|&a, &b| h(a).total_cmp(&h(b)));
+    ground.truncate(8);
+    // From a leaf up to the first branching.
+    let junction = |leaf: usize| {
+        let mut prev = leaf;
+        let mut x = *tree.adj[leaf].iter().next()?;
+        while tree.adj[x].len() == 2 {
+            let next = *tree.adj[x].iter().find(|&&b| b != prev)?;
+            prev = x;
+            x = next;
+        }
+        (tree.adj[x].len() > 2).then_some(x)
+    };
+    let mut best: Option<Body> = None;
+    for (i, &a) in ground.iter().enumerate() {
+        for &b in &ground[i + 1..] {
+            let (r, f) =
+                if dot(tree.pos[a], axis) < dot(tree.pos[b], axis) { (a, b) } else { (b, a) };
+            let (Some(rear), Some(front)) = (junction(r), junction(f)) else { continue };
+            if rear == front {
+                continue;
+            }
+            let Some(body) = fit_quadruped(tree, orig, up, axis, [rear, front], [&[r], &[f]])
+            else {
+                continue;
+            };
+            if best.as_ref().is_none_or(|x| body.confidence > x.confidence) {
+                best = Some(body);
+            }
+        }
+    }
+    best
+}
+
+/// How well a quadruped fits with its rear and front junctions `at` (in that order along
+/// `axis`) and the legs `feet` hanging from each (two each, or one each on a side view).
+fn fit_quadruped(
+    tree: &Tree,
+    orig: &[Vec3],
+    up: Vec3,
+    axis: Vec3,
+    at: [usize; 2],
+    feet: [&[usize]; 2],
+) -> Option<Body> {
+    let [rear, front] = at;
+    let (lo, hi) = extent(orig, up);
+    let height = hi - lo;
+    let h = |k: usize| (dot(tree.pos[k], up) - lo) / height;
+    let (alo, ahi) = extent(orig, axis);
+    let length = ahi - alo;
+    let spine = tree.path(rear, front);
+    let on_spine: BTreeSet<usize> = spine.iter().copied().collect();
+    let legs: Vec<(usize, usize)> =
+        feet[0].iter().map(|&l| (rear, l)).chain(feet[1].iter().map(|&l| (front, l))).collect();
+    let is_foot = |c: usize| legs.iter().any(|&(_, l)| l == c);
+    // The ends beyond the junctions: the farthest other leaf attached there.
+    let mut ends: [Option<(usize, Real)>; 2] = [None, None];
+    for c in tree.leaves() {
+        if is_foot(c) || on_spine.contains(&c) {
+            continue;
+        }
+        let m = tree.median(c, rear, front);
+        let e = if m == front {
+            1
+        } else if m == rear {
+            0
+        } else {
+            continue;
+        };
+        let junction = at[e];
+        let p = tree.path(junction, c);
+        if legs.iter().any(|&(_, leaf)| tree.path(junction, leaf).get(1) == p.get(1)) {
+            continue;
+        }
+        let reach = tree.arc(&p);
+        if ends[e].is_none_or(|(_, r)| r < reach) {
+            ends[e] = Some((c, reach));
+        }
+    }
+    // The head is the thicker end: beyond each junction, of all its branches but the back
+    // and the legs, the thickest joint's region (the median distance of its vertices from
+    // where they contracted to: a head's radius; a tail is thin). Joints put in at a limb's
+    // socket or split into a bone (no volume of their own) do not count: a tail's socket's
+    // region is the rump's. (Joints' places would mislead: a head may have one joint only,
+    // near the face.)
+    let mass = |e: usize| {
+        let (junction, other) = [(rear, front), (front, rear)][e];
+        let back = tree.path(junction, other)[1];
+        let legs: Vec<usize> = legs.iter().map(|&(_, leaf)| tree.path(junction, leaf)[1]).collect();
+        tree.adj[junction]
+            .iter()
+            .filter(|&&b| b != back && !legs.contains(&b))
+            .flat_map(|&b| beyond(tree, b, junction))
+            .filter(|&k| tree.volume[k] > 0.0)
+            .map(|k| tree.thickness(k))
+            .fold(0.0, Real::max)
+    };
+    let (m0, m1) = (mass(0), mass(1));
+    let head_at_front = m1 >= m0;
+    // Ends alike (within 10 %) cannot tell the head from the tail.
+    let telling = match m0.max(m1) {
+        m if m > 0.0 => ramp(m / m0.min(m1), 1.1, 1.3),
+        _ => 0.6,
+    };
+    let (hips, chest, hind, fore, head, tail) = if head_at_front {
+        (rear, front, feet[0], feet[1], ends[1].map(|e| e.0), ends[0].map(|e| e.0))
+    } else {
+        (front, rear, feet[1], feet[0], ends[0].map(|e| e.0), ends[1].map(|e| e.0))
+    };
+    let forward = unit(level(sub(tree.pos[chest], tree.pos[hips]), up))?;
+    let frame = Frame { up, forward };
+    let left = frame.left();
+    let sep = dot(sub(tree.pos[front], tree.pos[rear]), axis).abs() / length.max(1e-300);
+    // A leg drops from its junction to its lowest joint (a paw's tip may curl up).
+    let drop = |base: usize, leaf: usize| {
+        let low = tree.path(base, leaf)[1..].iter().map(|&k| h(k)).fold(Real::INFINITY, Real::min);
+        h(base) - low
+    };
+    // Each pair's drop is its shorter leg's. One pair stands under the body; the other may
+    // reach forward or back (a stretching cat's front legs lie along the ground under a
+    // lowered chest), but not up.
+    let pair_drop =
+        |e: usize| feet[e].iter().map(|&l| drop(at[e], l)).fold(Real::INFINITY, Real::min);
+    let (d0, d1) = (pair_drop(0), pair_drop(1));
+    // A pair's legs are about as long as each other.
+    let pair_ratio = |e: usize| match feet[e] {
+        [a, b] => ratio(tree.arc(&tree.path(at[e], *a)), tree.arc(&tree.path(at[e], *b))),
+        _ => 1.0,
+    };
+    let conf = [
+        ramp(sep, 0.05, 0.12),
+        ramp(pair_ratio(0), 0.6, 0.9),
+        ramp(pair_ratio(1), 0.6, 0.9),
+        ramp(d0.max(d1), 0.1, 0.25),
+        ramp(d0.min(d1), 0.02, 0.06),
+        if head.is_some() { 1.0 } else { 0.6 },
+        telling,
+        // The back is level, not upright (that would be a biped's spine).
+        ramp(norm(level(unit(sub(tree.pos[chest], tree.pos[hips]))?, up)), 0.5, 0.7),
+    ];
+    let confidence = conf.into_iter().fold(1.0, Real::min);
+    // Of a pair, the leg farther to the body's left is the left one; a side view's legs
+    // are on the side it faces.
+    let sides = |pair: &[usize]| match *pair {
+        [a, b] if dot(sub(tree.pos[a], tree.pos[b]), left) > 0.0 => vec![Side::Left, Side::Right],
+        [_, _] => vec![Side::Right, Side::Left],
+        _ => {
+            let facing = tree.flat.unwrap_or(left);
+            vec![if dot(facing, left) >= 0.0 { Side::Left } else { Side::Right }; pair.len()]
+        }
+    };
+    let mut limbs = Vec::new();
+    for (pair, base, arm) in [(hind, hips, false), (fore, chest, true)] {
+        for (&leaf, side) in pair.iter().zip(sides(pair)) {
+            limbs.push((base, leaf, side, arm));
+        }
+    }
+    Some(Body {
+        kind: BodyKind::Quadruped,
+        confidence,
+        reach: 0.0,
+        frame,
+        hips,
+        chest: Some(chest),
+        limbs,
+        head,
+        tail,
+        hands: Vec::new(),
+    })
 }
 
 /// How many times wider across the body than the other ground chains (their median) a
@@ -1316,6 +1362,8 @@ pub(crate) struct BodyMesh<'a> {
     pub orig: &'a [Vec3],
     /// Each welded vertex's distance from its contracted place.
     pub radius: &'a [Real],
+    /// The way the mesh faces when it is flat (a cut-out, every vertex in one plane).
+    pub flat: Option<Vec3>,
     pub norm: Normalization,
 }
 
@@ -1335,8 +1383,8 @@ pub(crate) fn name_skeleton(
     if choice == KindChoice::None || joints.len() < 3 {
         return Err(joints);
     }
-    let BodyMesh { orig, radius, norm } = mesh;
-    let tree = Tree::new(&joints, orig, radius, norm);
+    let BodyMesh { orig, radius, flat, norm } = mesh;
+    let tree = Tree::new(&joints, orig, radius, flat, norm);
     // The classifiers walk paths between pairs of leaves: a tree far larger than any body's
     // (a triangle soup's thousands of joints) is not a body, and is not searched.
     if joints.len() > MAX_JOINTS || tree.leaves().len() > MAX_LEAVES {
@@ -1815,7 +1863,8 @@ mod tests {
         let orig: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
         let start = std::time::Instant::now();
         let radius = vec![0.0; orig.len()];
-        let mesh = BodyMesh { orig: &orig, radius: &radius, norm: Normalization::IDENTITY };
+        let mesh =
+            BodyMesh { orig: &orig, radius: &radius, flat: None, norm: Normalization::IDENTITY };
         let named = name_skeleton(joints, mesh, (1, true), None, KindChoice::Auto, Scheme::Mixamo)
             .ok()
             .unwrap();
@@ -1839,7 +1888,7 @@ mod tests {
         }
         let orig: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
         let radius = vec![0.0; orig.len()];
-        let tree = Tree::new(&joints, &orig, &radius, Normalization::IDENTITY);
+        let tree = Tree::new(&joints, &orig, &radius, None, Normalization::IDENTITY);
         let path = [1, 2, 3, 4, 5];
         // Names at 0.1, 0.5 (the bend), 1: the bend joint (3, at fraction 0.5) is kept.
         let slots = align(&tree, 0, &path, &[0.1, 0.5, 1.0]);

@@ -290,6 +290,36 @@ fn front_legs_modelled_touching_become_two_legs() {
     }
 }
 
+/// The alligator is a flat cut-out seen from the side (every z = 0, its triangles facing
+/// +z): one leg of each pair shows. It is a quadruped facing its head (−x) whose two legs
+/// are named on the side it faces (left = up × forward = +z); with its triangles reversed
+/// (facing −z) the same legs are the right ones. No name of the hidden side is made up.
+#[test]
+fn a_side_view_cut_out_is_named_on_the_side_it_shows() {
+    let Some(path) = data_mesh("alligator.obj") else { return };
+    let m = mesh_io::load_path(&path, None).unwrap();
+    let mut flipped = m.clone();
+    flipped.triangles = m.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    for (mesh, shown, hidden) in [(m, "Left", "Right"), (flipped, "Right", "Left")] {
+        let s = skeleton_of_source(mesh, &Options::default());
+        let body = s.report.body.clone().unwrap();
+        assert_eq!(body.kind, BodyKind::Quadruped, "{shown}: {body:?}");
+        assert!(body.forward[0] < -0.9, "the head is at -x: {body:?}");
+        assert_eq!(s.joints[0].name, "Hips");
+        for n in ["Spine", "Neck", "Head", "Tail"] {
+            index(&s, n);
+        }
+        for n in ["UpLeg", "Leg", "Foot", "ToeBase", "Shoulder", "Arm", "ForeArm", "Hand"] {
+            index(&s, &format!("{shown}{n}"));
+            let h = format!("{hidden}{n}");
+            assert!(!names(&s).contains(&h.as_str()), "{h} in {:?}", names(&s));
+        }
+        // The front leg is the one at the head's end.
+        let (hand, foot) = (at(&s, &format!("{shown}Hand")), at(&s, &format!("{shown}Foot")));
+        assert!(dot(sub(hand, foot), body.forward) > 0.0);
+    }
+}
+
 /// Hands are hands; a fish and a rubber duck are none of the three.
 #[test]
 fn hands_and_other_bodies_are_told_apart() {

@@ -102,8 +102,6 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
         exact.id_of.iter().map(|&e| tol_weld.id_of[e as usize]).collect();
 
     // 3. Triangles on welded vertices; drop degenerate and duplicates.
-    let mut seen =
-        rig_geom::FastSet::with_capacity_and_hasher(source.triangles.len(), Default::default());
     let mut triangles = Vec::with_capacity(source.triangles.len());
     for t in &exact_tris {
         let w = t.map(|v| tol_weld.id_of[v as usize]);
@@ -111,15 +109,16 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
             report.degenerate_triangles_dropped += 1;
             continue;
         }
-        let mut key = w;
-        key.sort_unstable();
-        if !seen.insert(key) {
-            report.duplicate_triangles_dropped += 1;
-            continue;
-        }
         triangles.push(w);
     }
-    drop(seen);
+    let repeated = topology::repeats(tol_weld.unique.len(), &triangles);
+    let before = triangles.len();
+    let mut k = 0;
+    triangles.retain(|_| {
+        k += 1;
+        !repeated[k - 1]
+    });
+    report.duplicate_triangles_dropped += (before - triangles.len()) as u64;
     if triangles.len() < options.min_triangles {
         return Err(Error::TooFewTriangles {
             found: triangles.len(),
@@ -144,7 +143,12 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
             rig_geom::triangle_area(a, b, c) <= area_eps
         })
         .count() as u64;
-    report.repaired = topology_counts(positions.len(), &triangles);
+    // Nothing welded or dropped (the usual case): the counts as found stand.
+    report.repaired = if positions.len() == exact.unique.len() && triangles == exact_tris {
+        report.exact
+    } else {
+        topology_counts(positions.len(), &triangles)
+    };
 
     // 5. Graph edges and spurious ones.
     let mesh_edges = topology::unique_edges(&triangles);

@@ -5,23 +5,79 @@ use rig_ir::TopologyCounts;
 
 /// Unique undirected edges `[a, b]`, `a < b`, sorted.
 pub(crate) fn unique_edges(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
-    let mut e = half_edge_keys(triangles);
-    e.sort_unstable();
+    let mut e = sorted_half_edge_keys(triangles);
     e.dedup();
     e.into_iter().map(unkey).collect()
 }
 
-fn half_edge_keys(triangles: &[[u32; 3]]) -> Vec<u64> {
-    let mut e = Vec::with_capacity(triangles.len() * 3);
-    for t in triangles {
-        for k in 0..3 {
+/// Every half-edge as a key (`min << 32 | max`; none for a repeated corner), sorted: a
+/// counting sort by the lower vertex, then each vertex's few keys sorted — linear, where
+/// sorting koala_1600k's 4.8 million keys by comparison took a tenth of a second a time.
+fn sorted_half_edge_keys(triangles: &[[u32; 3]]) -> Vec<u64> {
+    let n = triangles.iter().flatten().max().map_or(0, |&m| m as usize + 1);
+    let halves = |t: [u32; 3]| {
+        (0..3).filter_map(move |k| {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            if a != b {
-                e.push(((a.min(b) as u64) << 32) | a.max(b) as u64);
+            (a != b).then(|| (a.min(b), ((a.min(b) as u64) << 32) | a.max(b) as u64))
+        })
+    };
+    let mut start = vec![0u32; n + 1];
+    for &t in triangles {
+        for (lo, _) in halves(t) {
+            start[lo as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut next = start.clone();
+    let mut keys = vec![0u64; start[n] as usize];
+    for &t in triangles {
+        for (lo, key) in halves(t) {
+            keys[next[lo as usize] as usize] = key;
+            next[lo as usize] += 1;
+        }
+    }
+    for w in start.windows(2) {
+        keys[w[0] as usize..w[1] as usize].sort_unstable();
+    }
+    keys
+}
+
+/// Whether each triangle (over `n` vertices) has the same corners as an earlier one, in
+/// any order. Bucketed by the lowest corner and sorted within each bucket (linear; a hash
+/// set of koala_1600k's 1.6 million triangles took three times as long).
+pub(crate) fn repeats(n: usize, triangles: &[[u32; 3]]) -> Vec<bool> {
+    let key = |t: &[u32; 3]| {
+        let mut k = *t;
+        k.sort_unstable();
+        k
+    };
+    let mut start = vec![0u32; n + 1];
+    for t in triangles {
+        start[key(t)[0] as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut next = start.clone();
+    let mut bucket = vec![([0u32; 2], 0u32); triangles.len()];
+    for (i, t) in triangles.iter().enumerate() {
+        let k = key(t);
+        bucket[next[k[0] as usize] as usize] = ([k[1], k[2]], i as u32);
+        next[k[0] as usize] += 1;
+    }
+    let mut repeated = vec![false; triangles.len()];
+    for w in start.windows(2) {
+        let b = &mut bucket[w[0] as usize..w[1] as usize];
+        b.sort_unstable();
+        for run in b.chunk_by(|x, y| x.0 == y.0) {
+            for &(_, i) in &run[1..] {
+                repeated[i as usize] = true;
             }
         }
     }
-    e
+    repeated
 }
 
 fn unkey(k: u64) -> [u32; 2] {
@@ -31,8 +87,7 @@ fn unkey(k: u64) -> [u32; 2] {
 /// Counts of a triangle mesh over `n` vertices. Components are those of the triangles;
 /// vertices no triangle uses are counted apart, not as components.
 pub fn topology_counts(n: usize, triangles: &[[u32; 3]]) -> TopologyCounts {
-    let mut keys = half_edge_keys(triangles);
-    keys.sort_unstable();
+    let keys = sorted_half_edge_keys(triangles);
     let (mut edges, mut boundary, mut nonmanifold) = (0u64, 0u64, 0u64);
     let mut i = 0;
     while i < keys.len() {
@@ -83,6 +138,46 @@ pub fn topology_counts(n: usize, triangles: &[[u32; 3]]) -> TopologyCounts {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bucketed sort gives what a comparison sort gives; a repeat is any triangle with
+    /// an earlier one's corners, in any order or orientation, and the first one stays.
+    #[test]
+    fn bucketed_keys_and_repeats_match_the_obvious_ones() {
+        let mut t = Vec::new();
+        let mut x = 7u64;
+        for _ in 0..2000 {
+            let mut c = [0u32; 3];
+            for v in &mut c {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                *v = (x >> 33) as u32 % 40;
+            }
+            t.push(c);
+        }
+        let mut keys = Vec::new();
+        for c in &t {
+            for k in 0..3 {
+                let (a, b) = (c[k], c[(k + 1) % 3]);
+                if a != b {
+                    keys.push(((a.min(b) as u64) << 32) | a.max(b) as u64);
+                }
+            }
+        }
+        keys.sort_unstable();
+        assert_eq!(sorted_half_edge_keys(&t), keys);
+        let proper: Vec<[u32; 3]> =
+            t.into_iter().filter(|c| c[0] != c[1] && c[1] != c[2] && c[0] != c[2]).collect();
+        let mut seen = std::collections::HashSet::new();
+        let obvious: Vec<bool> = proper
+            .iter()
+            .map(|c| {
+                let mut k = *c;
+                k.sort_unstable();
+                !seen.insert(k)
+            })
+            .collect();
+        assert!(obvious.iter().any(|&r| r), "the sample has repeats");
+        assert_eq!(repeats(40, &proper), obvious);
+    }
 
     #[test]
     fn tetrahedron_is_closed_and_manifold() {

@@ -1,7 +1,7 @@
 //! Welding coinciding positions.
 
 use petgraph::unionfind::UnionFind;
-use rig_geom::{FastMap, KdTree, Real, Vec3};
+use rig_geom::{KdTree, Real, Vec3};
 
 /// A map from input points to unique points, in order of first occurrence.
 #[derive(Debug)]
@@ -15,20 +15,31 @@ fn key(p: &Vec3) -> [u64; 3] {
     p.map(|c| (c + 0.0).to_bits())
 }
 
-/// Merges positions that are exactly equal.
+/// Merges positions that are exactly equal. (By sorting the positions' bits with their
+/// indices: a third of the time a hash map took on koala_1600k's 800k points.)
 pub(crate) fn exact(points: &[Vec3]) -> Welded {
-    let mut first: FastMap<[u64; 3], u32> =
-        FastMap::with_capacity_and_hasher(points.len(), Default::default());
-    let mut unique = Vec::with_capacity(points.len());
-    let id_of = points
-        .iter()
-        .map(|p| {
-            *first.entry(key(p)).or_insert_with(|| {
-                unique.push(*p);
-                (unique.len() - 1) as u32
-            })
-        })
-        .collect();
+    let n = points.len();
+    let mut sorted: Vec<([u64; 3], u32)> =
+        points.iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
+    sorted.sort_unstable();
+    // Each point's first equal point (equal keys sort by index, the first first).
+    let mut first = vec![0u32; n];
+    for run in sorted.chunk_by(|a, b| a.0 == b.0) {
+        for &(_, i) in run {
+            first[i as usize] = run[0].1;
+        }
+    }
+    let mut unique = Vec::with_capacity(n);
+    let mut id_of = vec![0u32; n];
+    for i in 0..n {
+        let f = first[i] as usize;
+        id_of[i] = if f == i {
+            unique.push(points[i]);
+            (unique.len() - 1) as u32
+        } else {
+            id_of[f]
+        };
+    }
     Welded { unique, id_of }
 }
 

@@ -13,7 +13,6 @@
 //! that frame relative to its parent's, and its inverse bind matrix the frame's inverse.
 //! The demo animation bends each joint about its own +x.
 
-use std::fmt::Write as _;
 use std::io::Write;
 
 use rig_geom::{cross, mat4_rigid_inverse, norm, scale, Mat4, Real, Vec3, MAT4_IDENTITY};
@@ -231,9 +230,18 @@ impl Ids {
     }
 }
 
+/// The shortest digits that read back as `x` (zmij), `.` as the decimal point, an
+/// exponent (`1.5e-7`) only for very small or large magnitudes, no `.0` on whole numbers,
+/// `-0` as `0`. (Rust's `Display` writes the same digits, never an exponent, in about
+/// four times the time: a fifth of collada-write on koala_1600k.)
 fn push_num(s: &mut String, x: Real) {
-    // Rust's `Display` for f64: shortest round-trip digits, `.` decimal point, no locale.
-    let _ = write!(s, "{}", if x == 0.0 { 0.0 } else { x });
+    let mut b = zmij::Buffer::new();
+    let t = b.format(if x == 0.0 { 0.0 } else { x });
+    s.push_str(t.strip_suffix(".0").unwrap_or(t));
+}
+
+fn push_int(s: &mut String, x: impl itoa::Integer) {
+    s.push_str(itoa::Buffer::new().format(x));
 }
 
 /// The numbers separated by single spaces.
@@ -292,6 +300,24 @@ impl<W: Write> Doc<W> {
         self.close()
     }
 
+    /// An element whose text is numbers (digits, signs, points, exponents, spaces), written
+    /// as it is: escaping it is a no-op that cost a tenth of koala_1600k's document.
+    fn numeric_leaf(
+        &mut self,
+        name: &str,
+        attrs: &[(&str, &str)],
+        text: &str,
+    ) -> Result<(), Error> {
+        debug_assert!(text.bytes().all(|b| b.is_ascii_digit() || b" -+.eE".contains(&b)));
+        self.open(name, attrs)?;
+        if !text.is_empty() {
+            // An empty text event closes the start tag; the text goes straight after it.
+            self.w.write(XmlEvent::characters(""))?;
+            self.w.inner_mut().write_all(text.as_bytes()).map_err(xml::writer::Error::Io)?;
+        }
+        self.close()
+    }
+
     /// `<source>` with a float or Name array and its accessor.
     fn source(
         &mut self,
@@ -304,7 +330,12 @@ impl<W: Write> Doc<W> {
     ) -> Result<(), Error> {
         self.open("source", &[("id", id)])?;
         let array_id = format!("{id}-array");
-        self.leaf(array, &[("id", &array_id), ("count", &count.to_string())], text)?;
+        let attrs = [("id", array_id.as_str()), ("count", &count.to_string())];
+        if array == "float_array" {
+            self.numeric_leaf(array, &attrs, text)?;
+        } else {
+            self.leaf(array, &attrs, text)?;
+        }
         self.open("technique_common", &[])?;
         let url = format!("#{array_id}");
         let acount = (count / stride.max(1)).to_string();
@@ -513,16 +544,18 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
             if f + c > 0 {
                 p.push(' ');
             }
-            let _ = write!(p, "{}", t[c]);
+            push_int(&mut p, t[c]);
             if has_normals {
-                let _ = write!(p, " {}", src.normal_corners[f][c]);
+                p.push(' ');
+                push_int(&mut p, src.normal_corners[f][c]);
             }
             if has_uvs {
-                let _ = write!(p, " {}", src.uv_corners[f][c]);
+                p.push(' ');
+                push_int(&mut p, src.uv_corners[f][c]);
             }
         }
     }
-    w.leaf("p", &[], &p)?;
+    w.numeric_leaf("p", &[], &p)?;
     drop(p);
     w.close()?; // triangles
     w.close()?; // mesh
@@ -553,7 +586,7 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
         if i > 0 {
             vcount.push(' ');
         }
-        let _ = write!(vcount, "{}", inf.len());
+        push_int(&mut vcount, inf.len());
         for x in inf {
             if !(x.weight.is_finite() && x.weight > 0.0) {
                 return Err(Error::NonFinite(format!("weight of position {i}")));
@@ -563,7 +596,9 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
                 v.push(' ');
             }
             push_num(&mut weights, x.weight);
-            let _ = write!(v, "{} {}", x.joint, wcount);
+            push_int(&mut v, x.joint);
+            v.push(' ');
+            push_int(&mut v, wcount);
             wcount += 1;
         }
     }
@@ -586,8 +621,8 @@ pub fn write_document(rig: &Rig, options: &Options, out: impl Write) -> Result<(
         &[("semantic", "WEIGHT"), ("source", &format!("#{wt_id}")), ("offset", "1")],
         "",
     )?;
-    w.leaf("vcount", &[], &vcount)?;
-    w.leaf("v", &[], &v)?;
+    w.numeric_leaf("vcount", &[], &vcount)?;
+    w.numeric_leaf("v", &[], &v)?;
     w.close()?; // vertex_weights
     w.close()?; // skin
     w.close()?; // controller
@@ -736,14 +771,24 @@ mod tests {
         assert_eq!(ids.take("root"), "root_3");
     }
 
+    /// Numbers are the shortest text that reads back as the same double (an exponent for
+    /// tiny or huge magnitudes, which xs:double allows), without `-0` or a `.0` tail.
     #[test]
-    fn numbers_never_use_exponents_or_negative_zero() {
+    fn numbers_read_back_exactly_without_negative_zero() {
+        let values = [-0.0, 1e-7, 0.1 + 0.2, 1.0, -3.0, 123456.0, 2.5e-5, 1e21, -1.25e-300, 0.5];
         let mut s = String::new();
-        push_num(&mut s, -0.0);
-        s.push(' ');
-        push_num(&mut s, 1e-7);
-        s.push(' ');
-        push_num(&mut s, 0.1 + 0.2);
-        assert_eq!(s, "0 0.0000001 0.30000000000000004");
+        for (i, &x) in values.iter().enumerate() {
+            if i > 0 {
+                s.push(' ');
+            }
+            push_num(&mut s, x);
+        }
+        let back: Vec<Real> = s.split(' ').map(|t| t.parse().unwrap()).collect();
+        for (&a, b) in values.iter().zip(&back) {
+            let want: Real = if a == 0.0 { 0.0 } else { a };
+            assert_eq!(want.to_bits(), b.to_bits(), "{a}");
+        }
+        assert!(s.starts_with("0 1e-7 0.30000000000000004 1 -3 123456 "), "{s}");
+        assert!(!s.contains(".0 ") && !s.contains("-0 "), "{s}");
     }
 }

@@ -19,13 +19,13 @@ pub const THRESHOLD: Real = 0.02;
 /// avg_l1 0.250 → 0.297; up to 0.5 changed nothing there).
 pub const MINOR: Real = 0.5;
 
-/// Removes secondary patches in place; returns how many influences were removed.
+/// Removes secondary patches in place; says how many influences were removed.
 pub(crate) fn remove_islands(
     offsets: &[u32],
     influences: &mut Vec<Influence>,
     edges: impl Iterator<Item = [u32; 2]>,
     part: &[u32],
-) -> (Vec<u32>, u64) {
+) -> Removed {
     let m = influences.len();
     let mut sets = rig_geom::UnionFind::new(m);
     let range = |i: u32| offsets[i as usize] as usize..offsets[i as usize + 1] as usize;
@@ -43,60 +43,84 @@ pub(crate) fn remove_islands(
             }
         }
     }
-    // Mass of each patch, and the heaviest patch of each (joint, part).
-    let n = offsets.len() - 1;
-    let mut vertex_of = vec![0u32; m];
-    for i in 0..n {
-        for e in range(i as u32) {
-            vertex_of[e] = i as u32;
-        }
-    }
+    // Each entry's patch (its set's root; none below the threshold) and each patch's mass.
+    let heavy = |e: usize| influences[e].weight > THRESHOLD;
+    let root: Vec<u32> =
+        (0..m).map(|e| if heavy(e) { sets.find(e as u32) } else { NONE }).collect();
     let mut mass = vec![0.0; m];
     for e in 0..m {
-        if influences[e].weight > THRESHOLD {
-            let r = sets.find(e as u32) as usize;
-            mass[r] += influences[e].weight;
+        if root[e] != NONE {
+            mass[root[e] as usize] += influences[e].weight;
         }
     }
+    // The heaviest patch of each (joint, part), over the patches' roots only.
+    let roots: Vec<usize> = (0..m).filter(|&e| root[e] == e as u32).collect();
+    let key = |e: usize| {
+        let vertex = offsets.partition_point(|&o| o as usize <= e) - 1;
+        (influences[e].joint, part[vertex])
+    };
     let mut best: rig_geom::FastMap<(u32, u32), (Real, u32)> = Default::default();
-    for e in 0..m {
-        if influences[e].weight > THRESHOLD && sets.find(e as u32) == e as u32 {
-            let key = (influences[e].joint, part[vertex_of[e] as usize]);
-            let cand = (mass[e], e as u32);
-            let slot = best.entry(key).or_insert(cand);
-            // Heaviest; ties to the lower entry.
-            if cand.0 > slot.0 || (cand.0 == slot.0 && cand.1 < slot.1) {
-                *slot = cand;
-            }
+    for &r in &roots {
+        let cand = (mass[r], r as u32);
+        let slot = best.entry(key(r)).or_insert(cand);
+        // Heaviest; ties to the lower entry.
+        if cand.0 > slot.0 || (cand.0 == slot.0 && cand.1 < slot.1) {
+            *slot = cand;
         }
     }
-    let mut drop = vec![false; m];
-    for e in 0..m {
-        if influences[e].weight > THRESHOLD {
-            let r = sets.find(e as u32);
-            let key = (influences[e].joint, part[vertex_of[e] as usize]);
-            drop[e] = best.get(&key).is_some_and(|b| b.1 != r && mass[r as usize] < MINOR * b.0);
-        }
+    let mut minor = vec![false; m];
+    let mut any = false;
+    for &r in &roots {
+        let b = best[&key(r)];
+        minor[r] = b.1 != r as u32 && mass[r] < MINOR * b.0;
+        any |= minor[r];
     }
+    if !any {
+        return Removed { offsets: offsets.to_vec(), removed: 0, lifted: false };
+    }
+    let drop = |e: usize| root[e] != NONE && minor[root[e] as usize];
+    let n = offsets.len() - 1;
     let mut out = Vec::with_capacity(m);
     let mut new_offsets = Vec::with_capacity(offsets.len());
     new_offsets.push(0u32);
     let mut removed = 0;
+    let mut lifted = false;
     for i in 0..n as u32 {
         let r = range(i);
-        let kept: Vec<Influence> = r.clone().filter(|&e| !drop[e]).map(|e| influences[e]).collect();
-        let total: Real = kept.iter().map(|x| x.weight).sum();
-        if kept.is_empty() || !(total > 0.0) {
+        let (kept, total) = r
+            .clone()
+            .filter(|&e| !drop(e))
+            .fold((0usize, 0.0), |(k, t), e| (k + 1, t + influences[e].weight));
+        if kept == 0 || !(total > 0.0) {
             out.extend_from_slice(&influences[r]);
         } else {
-            removed += (r.len() - kept.len()) as u64;
-            out.extend(kept.into_iter().map(|x| Influence { weight: x.weight / total, ..x }));
+            removed += (r.len() - kept) as u64;
+            for e in r.filter(|&e| !drop(e)) {
+                let x = influences[e];
+                let weight = x.weight / total;
+                lifted |= x.weight <= THRESHOLD && weight > THRESHOLD;
+                out.push(Influence { weight, ..x });
+            }
         }
         new_offsets.push(out.len() as u32);
     }
     *influences = out;
-    (new_offsets, removed)
+    Removed { offsets: new_offsets, removed, lifted }
 }
+
+/// What [`remove_islands`] did.
+pub(crate) struct Removed {
+    /// The new offsets of each vertex's influences.
+    pub offsets: Vec<u32>,
+    /// How many influences went.
+    pub removed: u64,
+    /// Whether normalising again lifted a weight over [`THRESHOLD`], so that it may form
+    /// a new patch (otherwise a second pass finds nothing: patches only lost entries).
+    pub lifted: bool,
+}
+
+/// No patch: an entry at or below the threshold.
+const NONE: u32 = u32::MAX;
 
 #[cfg(test)]
 mod tests {
@@ -120,10 +144,10 @@ mod tests {
             offsets.push(influences.len() as u32);
         }
         let edges = [[0, 1], [1, 2], [2, 3], [3, 4]];
-        let (offsets, removed) =
-            remove_islands(&offsets, &mut influences, edges.into_iter(), &[0; 5]);
-        assert_eq!(removed, 2);
-        assert_eq!(offsets, [0, 2, 3, 4, 5, 6]);
+        let done = remove_islands(&offsets, &mut influences, edges.into_iter(), &[0; 5]);
+        assert_eq!(done.removed, 2);
+        assert_eq!(done.offsets, [0, 2, 3, 4, 5, 6]);
+        assert!(!done.lifted, "joint 1's weights were above the threshold already");
         assert!(influences[4..].iter().all(|x| x.joint == 1 && x.weight == 1.0));
         // A second patch as heavy as half the first stays: both are the joint's.
         let mut even: Vec<Influence> = lists
@@ -134,9 +158,8 @@ mod tests {
                 weight: if joint == 7 { 0.8 } else { weight },
             })
             .collect();
-        let (_, removed) =
-            remove_islands(&[0, 2, 3, 4, 6, 8], &mut even, edges.into_iter(), &[0; 5]);
-        assert_eq!(removed, 0);
+        let done = remove_islands(&[0, 2, 3, 4, 6, 8], &mut even, edges.into_iter(), &[0; 5]);
+        assert_eq!(done.removed, 0);
         // In another part of the mesh the second patch would stay.
         let mut influences2 = Vec::new();
         let mut offsets2 = vec![0u32];
@@ -144,12 +167,37 @@ mod tests {
             influences2.extend(l.iter().map(|&(joint, weight)| Influence { joint, weight }));
             offsets2.push(influences2.len() as u32);
         }
-        let (_, removed) = remove_islands(
+        let done = remove_islands(
             &offsets2,
             &mut influences2,
             [[0, 1], [1, 2], [3, 4]].into_iter(),
             &[0, 0, 0, 1, 1],
         );
-        assert_eq!(removed, 0);
+        assert_eq!(done.removed, 0);
+    }
+
+    /// Normalising a vertex again after its minor patch went can lift another joint's
+    /// small weight over the threshold: that is reported, so the caller looks again.
+    #[test]
+    fn a_weight_lifted_over_the_threshold_is_reported() {
+        // Joint 7's second patch at vertex 2 goes; there joint 3's 0.015 becomes 0.15.
+        let lists: Vec<Vec<(u32, Real)>> =
+            vec![vec![(7, 0.9), (1, 0.1)], vec![(1, 1.0)], vec![(1, 0.085), (7, 0.9), (3, 0.015)]];
+        let mut offsets = vec![0u32];
+        let mut influences = Vec::new();
+        for l in &lists {
+            influences.extend(l.iter().map(|&(joint, weight)| Influence { joint, weight }));
+            offsets.push(influences.len() as u32);
+        }
+        // Joint 7's patch at 0 outweighs the one at 2 only with more mass: make 0 heavier
+        // by a fourth vertex next to it.
+        influences.push(Influence { joint: 7, weight: 1.0 });
+        offsets.push(influences.len() as u32);
+        let edges = [[0, 1], [1, 2], [0, 3]];
+        let done = remove_islands(&offsets, &mut influences, edges.into_iter(), &[0; 4]);
+        assert_eq!(done.removed, 1);
+        assert!(done.lifted);
+        let at2 = &influences[done.offsets[2] as usize..done.offsets[3] as usize];
+        assert!(at2.iter().any(|x| x.joint == 3 && (x.weight - 0.15).abs() < 1e-12), "{at2:?}");
     }
 }

@@ -496,15 +496,15 @@ fn compute(
     // Bone heat: one patch per joint and mesh part.
     if let Some(h) = heat_report.as_mut() {
         let (part, _) = rig_geom::components(n, &graph_frame.welded.triangles);
-        // Normalising again can lift a small weight over the threshold: until none is left.
+        // Normalising again can lift a small weight over the threshold, and that weight can
+        // make a new patch: until no weight was lifted.
         for _ in 0..4 {
             let mesh_edges =
                 graph_frame.edges.iter().filter(|e| e.kind == EdgeKind::Mesh).map(|e| [e.a, e.b]);
-            let removed;
-            (offsets, removed) =
-                islands::remove_islands(&offsets, &mut influences, mesh_edges, &part);
-            h.island_influences_removed += removed;
-            if removed == 0 {
+            let done = islands::remove_islands(&offsets, &mut influences, mesh_edges, &part);
+            offsets = done.offsets;
+            h.island_influences_removed += done.removed;
+            if !done.lifted {
                 break;
             }
         }

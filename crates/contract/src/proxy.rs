@@ -7,7 +7,7 @@
 //! joined like any input) and is contracted; every original vertex then moves by the
 //! inverse-distance-weighted displacement of its four nearest proxy vertices.
 
-use rig_geom::{FastMap, KdTree, Real, Vec3};
+use rig_geom::{FastMap, FastSet, KdTree, Real, Vec3};
 use rig_ir::{MeshGraph, SourceMesh};
 
 /// The proxy graph (positions in the original's normalised frame, re-normalised by
@@ -16,13 +16,25 @@ use rig_ir::{MeshGraph, SourceMesh};
 pub(crate) fn build(g: &MeshGraph, target: usize) -> Option<(MeshGraph, Vec<u32>)> {
     let v = &g.welded.positions;
     let cell_of = |p: &Vec3, h: Real| -> [i64; 3] { p.map(|c| (c / h).floor() as i64) };
+    // The cells occupied at size h, counted over the cores (each block's set, then their
+    // union), each cell packed into one integer: the bisection below counts 30 times.
+    // (The normalised mesh lies within ±1, h ≥ 1e-5: 21 bits a coordinate hold it.)
     let count = |h: Real| {
-        let mut m: FastMap<[i64; 3], ()> =
-            FastMap::with_capacity_and_hasher(target * 2, Default::default());
-        for p in v {
-            m.insert(cell_of(p, h), ());
+        let pack = |p: &Vec3| {
+            let [x, y, z] = cell_of(p, h).map(|c| (c + (1 << 20)) as u64 & ((1 << 21) - 1));
+            (x << 42) | (y << 21) | z
+        };
+        let sets = rig_geom::par::blocks(v.len(), &|r| {
+            let mut m: FastSet<u64> = FastSet::with_capacity_and_hasher(target, Default::default());
+            m.extend(v[r].iter().map(pack));
+            m
+        });
+        let mut sets = sets.into_iter();
+        let mut all = sets.next().unwrap_or_default();
+        for s in sets {
+            all.extend(s);
         }
-        m.len()
+        all.len()
     };
     // Occupied cells grow like 1/h² on a surface: bisect log h.
     let (mut lo, mut hi) = (1e-5_f64.ln(), 0.5_f64.ln());

@@ -68,9 +68,39 @@ pub fn map_with<T: Send, S>(
     })
 }
 
+/// `f` of each of one contiguous block of `0..n` per core, in order (for work that folds a
+/// block into one value: a set, a sum).
+pub fn blocks<T: Send>(n: usize, f: &(dyn Fn(std::ops::Range<usize>) -> T + Sync)) -> Vec<T> {
+    let threads =
+        std::thread::available_parallelism().map_or(1, |t| t.get()).min(n / MIN_PER_THREAD + 1);
+    let block = n.div_ceil(threads.max(1)).max(1);
+    std::thread::scope(|scope| {
+        let parts: Vec<_> = (0..threads.max(1))
+            .map(|t| {
+                let range = (t * block).min(n)..((t + 1) * block).min(n);
+                scope.spawn(move || f(range))
+            })
+            .collect();
+        parts.into_iter().map(|h| h.join().expect("a worker thread panicked")).collect()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn blocks_cover_the_range_in_order() {
+        for n in [0, 1, 5000, 100_000] {
+            let parts = blocks(n, &|r| r);
+            let mut next = 0;
+            for r in parts {
+                assert_eq!(r.start, next);
+                next = r.end;
+            }
+            assert_eq!(next, n);
+        }
+    }
 
     #[test]
     fn map_keeps_index_order_and_state_is_per_worker() {

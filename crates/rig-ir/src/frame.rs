@@ -232,6 +232,23 @@ pub fn encode_frame<T: Payload>(value: &T) -> Result<Vec<u8>, FrameError> {
     encode_unvalidated(value)
 }
 
+/// Writes a payload with its header to `out` as [`encode_frame`] encodes it, streaming: no
+/// buffer of the frame's size (koala_1600k's frames are 140 MB; building one in a growing
+/// buffer cost more in copies and fresh pages than the encoding). Does not validate: call
+/// [`Validate::validate`] first. Returns the bytes written.
+pub fn write_unvalidated<T: Payload>(
+    value: &T,
+    out: &mut impl std::io::Write,
+) -> Result<usize, FrameError> {
+    let io = |e: std::io::Error| FrameError::Encode(e.to_string());
+    out.write_all(&MAGIC).map_err(io)?;
+    out.write_all(&FORMAT_VERSION.to_le_bytes()).map_err(io)?;
+    out.write_all(&[T::KIND as u8]).map_err(io)?;
+    let body = bincode::serde::encode_into_std_write(value, out, config())
+        .map_err(|e| FrameError::Encode(e.to_string()))?;
+    Ok(HEADER_LEN + body)
+}
+
 /// Encodes without validating: only for tests that hand-craft broken frames to check that
 /// readers refuse them.
 #[doc(hidden)]

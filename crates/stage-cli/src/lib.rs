@@ -476,9 +476,35 @@ pub fn read_frame<T: rig_ir::Payload>(path: Option<&Path>) -> Result<T, CliError
 
 /// Encodes `value` and writes it to `path` or stdout.
 pub fn write_frame<T: rig_ir::Payload>(path: Option<&Path>, value: &T) -> Result<usize, CliError> {
-    let bytes = rig_ir::encode_frame(value).map_err(|e| CliError::msg(chain(&e)))?;
-    write_output(path, &bytes)?;
-    Ok(bytes.len())
+    value.validate().map_err(|source| {
+        CliError::msg(chain(&rig_ir::FrameError::Invalid { kind: T::KIND, source }))
+    })?;
+    // Streamed into the file or the pipe: the frame is never whole in memory.
+    let mut size = 0;
+    let mut fill = |w: &mut dyn Write| -> std::io::Result<()> {
+        // A buffer of a concrete type: the encoder's many small writes are inlined copies,
+        // not calls through `dyn Write`.
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, w);
+        size = rig_ir::write_unvalidated(value, &mut w)
+            .map_err(|e| std::io::Error::other(chain(&e)))?;
+        w.flush()
+    };
+    match path {
+        Some(p) => write_atomic_with(p, &mut fill)?,
+        None => {
+            let stdout = std::io::stdout();
+            if stdout.is_terminal() {
+                return Err(CliError::msg(
+                    "refusing to write a binary frame to a terminal: use -o PATH or a pipe",
+                ));
+            }
+            let mut lock = stdout.lock();
+            fill(&mut lock)
+                .and_then(|()| lock.flush())
+                .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
+        }
+    }
+    Ok(size)
 }
 
 #[cfg(test)]

@@ -62,22 +62,9 @@ pub(crate) fn find(positions: &[Vec3], edges: &[[u32; 2]], options: &Options) ->
 
 /// Median incident edge length per vertex (0 for isolated vertices).
 fn vertex_medians(n: usize, edges: &[[u32; 2]], len: &[Real]) -> Vec<Real> {
-    let mut start = vec![0u32; n + 1];
-    for &[a, b] in edges {
-        start[a as usize + 1] += 1;
-        start[b as usize + 1] += 1;
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut inc = vec![0.0; start[n] as usize];
-    for (&[a, b], &l) in edges.iter().zip(len) {
-        for v in [a, b] {
-            inc[fill[v as usize] as usize] = l;
-            fill[v as usize] += 1;
-        }
-    }
+    let (start, mut inc) = crate::topology::bucketed(n, || {
+        edges.iter().zip(len).flat_map(|(&[a, b], &l)| [(a, l), (b, l)])
+    });
     (0..n)
         .map(|v| {
             let s = &mut inc[start[v] as usize..start[v + 1] as usize];

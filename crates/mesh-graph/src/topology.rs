@@ -10,34 +10,42 @@ pub(crate) fn unique_edges(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
     e.into_iter().map(unkey).collect()
 }
 
-/// Every half-edge as a key (`min << 32 | max`; none for a repeated corner), sorted: a
-/// counting sort by the lower vertex, then each vertex's few keys sorted — linear, where
-/// sorting koala_1600k's 4.8 million keys by comparison took a tenth of a second a time.
-fn sorted_half_edge_keys(triangles: &[[u32; 3]]) -> Vec<u64> {
-    let n = triangles.iter().flatten().max().map_or(0, |&m| m as usize + 1);
-    let halves = |t: [u32; 3]| {
-        (0..3).filter_map(move |k| {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            (a != b).then(|| (a.min(b), ((a.min(b) as u64) << 32) | a.max(b) as u64))
-        })
-    };
+/// A counting sort: the values of `items` grouped by their bucket (below `n`), in the
+/// order they come within each bucket, and where each bucket starts (`n + 1` offsets).
+/// `items` is walked twice: once to count, once to place.
+pub(crate) fn bucketed<T: Copy + Default, I: Iterator<Item = (u32, T)>>(
+    n: usize,
+    items: impl Fn() -> I,
+) -> (Vec<u32>, Vec<T>) {
     let mut start = vec![0u32; n + 1];
-    for &t in triangles {
-        for (lo, _) in halves(t) {
-            start[lo as usize + 1] += 1;
-        }
+    for (b, _) in items() {
+        start[b as usize + 1] += 1;
     }
     for i in 0..n {
         start[i + 1] += start[i];
     }
     let mut next = start.clone();
-    let mut keys = vec![0u64; start[n] as usize];
-    for &t in triangles {
-        for (lo, key) in halves(t) {
-            keys[next[lo as usize] as usize] = key;
-            next[lo as usize] += 1;
-        }
+    let mut values = vec![T::default(); start[n] as usize];
+    for (b, x) in items() {
+        values[next[b as usize] as usize] = x;
+        next[b as usize] += 1;
     }
+    (start, values)
+}
+
+/// Every half-edge as a key (`min << 32 | max`; none for a repeated corner), sorted: a
+/// counting sort by the lower vertex, then each vertex's few keys sorted — linear, where
+/// sorting koala_1600k's 4.8 million keys by comparison took a tenth of a second a time.
+fn sorted_half_edge_keys(triangles: &[[u32; 3]]) -> Vec<u64> {
+    let n = triangles.iter().flatten().max().map_or(0, |&m| m as usize + 1);
+    let (start, mut keys) = bucketed(n, || {
+        triangles.iter().flat_map(|&t| {
+            (0..3).filter_map(move |k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                (a != b).then(|| (a.min(b), ((a.min(b) as u64) << 32) | a.max(b) as u64))
+            })
+        })
+    });
     for w in start.windows(2) {
         keys[w[0] as usize..w[1] as usize].sort_unstable();
     }
@@ -48,25 +56,13 @@ fn sorted_half_edge_keys(triangles: &[[u32; 3]]) -> Vec<u64> {
 /// any order. Bucketed by the lowest corner and sorted within each bucket (linear; a hash
 /// set of koala_1600k's 1.6 million triangles took three times as long).
 pub(crate) fn repeats(n: usize, triangles: &[[u32; 3]]) -> Vec<bool> {
-    let key = |t: &[u32; 3]| {
-        let mut k = *t;
-        k.sort_unstable();
-        k
-    };
-    let mut start = vec![0u32; n + 1];
-    for t in triangles {
-        start[key(t)[0] as usize + 1] += 1;
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut next = start.clone();
-    let mut bucket = vec![([0u32; 2], 0u32); triangles.len()];
-    for (i, t) in triangles.iter().enumerate() {
-        let k = key(t);
-        bucket[next[k[0] as usize] as usize] = ([k[1], k[2]], i as u32);
-        next[k[0] as usize] += 1;
-    }
+    let (start, mut bucket) = bucketed(n, || {
+        triangles.iter().enumerate().map(|(i, t)| {
+            let mut k = *t;
+            k.sort_unstable();
+            (k[0], ([k[1], k[2]], i as u32))
+        })
+    });
     let mut repeated = vec![false; triangles.len()];
     for w in start.windows(2) {
         let b = &mut bucket[w[0] as usize..w[1] as usize];

@@ -226,16 +226,21 @@ pub fn decode_frame(bytes: &[u8]) -> Result<Frame, FrameError> {
     })
 }
 
+/// Checks a payload as every frame writer does before writing it.
+pub fn validate_frame<T: Payload>(value: &T) -> Result<(), FrameError> {
+    value.validate().map_err(|source| FrameError::Invalid { kind: T::KIND, source })
+}
+
 /// Encodes a payload with its header. Validates first: a writer only emits valid frames.
 pub fn encode_frame<T: Payload>(value: &T) -> Result<Vec<u8>, FrameError> {
-    value.validate().map_err(|source| FrameError::Invalid { kind: T::KIND, source })?;
+    validate_frame(value)?;
     encode_unvalidated(value)
 }
 
 /// Writes a payload with its header to `out` as [`encode_frame`] encodes it, streaming: no
 /// buffer of the frame's size (koala_1600k's frames are 140 MB; building one in a growing
 /// buffer cost more in copies and fresh pages than the encoding). Does not validate: call
-/// [`Validate::validate`] first. Returns the bytes written.
+/// [`validate_frame`] first. Returns the bytes written.
 pub fn write_unvalidated<T: Payload>(
     value: &T,
     out: &mut impl std::io::Write,
@@ -254,11 +259,7 @@ pub fn write_unvalidated<T: Payload>(
 #[doc(hidden)]
 pub fn encode_unvalidated<T: Payload>(value: &T) -> Result<Vec<u8>, FrameError> {
     let mut out = Vec::with_capacity(1 << 16);
-    out.extend_from_slice(&MAGIC);
-    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-    out.push(T::KIND as u8);
-    bincode::serde::encode_into_std_write(value, &mut out, config())
-        .map_err(|e| FrameError::Encode(e.to_string()))?;
+    write_unvalidated(value, &mut out)?;
     Ok(out)
 }
 

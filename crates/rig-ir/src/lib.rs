@@ -14,8 +14,9 @@ mod types;
 mod validate;
 
 pub use frame::{
-    decode_frame, decode_payload, encode_frame, encode_unvalidated, peek_header, write_unvalidated,
-    Frame, FrameError, Header, Payload, PayloadKind, FORMAT_VERSION, MAGIC, MAX_FRAME_BYTES,
+    decode_frame, decode_payload, encode_frame, encode_unvalidated, peek_header, validate_frame,
+    write_unvalidated, Frame, FrameError, Header, Payload, PayloadKind, FORMAT_VERSION, MAGIC,
+    MAX_FRAME_BYTES,
 };
 pub use types::*;
 pub use validate::{Validate, ValidationError, NORMALIZED_LIMIT, USER_LIMIT};

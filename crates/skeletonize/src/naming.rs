@@ -329,6 +329,21 @@ impl<'a> Tree<'a> {
         *r.select_nth_unstable_by(mid, Real::total_cmp).1
     }
 
+    /// The chain from `leaf` up to the joint before the first branching (leaf first), and
+    /// that branching joint; `None` when the tree is one unbranched path.
+    fn chain_to_branching(&self, leaf: usize) -> Option<(Vec<usize>, usize)> {
+        let mut chain = vec![leaf];
+        let mut prev = leaf;
+        let mut x = *self.adj[leaf].iter().next()?;
+        while self.adj[x].len() == 2 {
+            chain.push(x);
+            let next = *self.adj[x].iter().find(|&&b| b != prev)?;
+            prev = x;
+            x = next;
+        }
+        (self.adj[x].len() > 2).then_some((chain, x))
+    }
+
     /// A new joint at `p` hanging from `parent`, standing for `vertices`.
     fn add(&mut self, parent: usize, p: Vec3, vertices: Vec<u32>, volume: Real) -> usize {
         let k = self.len();
@@ -931,26 +946,45 @@ fn beyond(tree: &Tree, from: usize, not: usize) -> Vec<usize> {
     out
 }
 
-fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -> Option<Body> {
-    let (lo, hi) = extent(orig, up);
-    let height = hi - lo;
-    if !(height > 0.0) {
-        return None;
+/// The body's extent, measured once per classification: its lowest point and height along
+/// `up`, its length along the long `axis`.
+struct Span {
+    up: Vec3,
+    axis: Vec3,
+    lo: Real,
+    height: Real,
+    length: Real,
+}
+
+impl Span {
+    fn new(orig: &[Vec3], up: Vec3, axis: Vec3) -> Option<Span> {
+        let (lo, hi) = extent(orig, up);
+        let (alo, ahi) = extent(orig, axis);
+        (hi - lo > 0.0).then_some(Span { up, axis, lo, height: hi - lo, length: ahi - alo })
     }
-    let h = |k: usize| (dot(tree.pos[k], up) - lo) / height;
-    let mut ground = ground_leaves(tree, up, lo, hi);
+
+    /// `p`'s height above the lowest point, as a fraction of the height.
+    fn h(&self, p: Vec3) -> Real {
+        (dot(p, self.up) - self.lo) / self.height
+    }
+}
+
+fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -> Option<Body> {
     if let Some(facing) = tree.flat.filter(|f| dot(*f, up).abs() < 0.3) {
         return classify_side_view(tree, orig, up, facing);
     }
+    let axis = match lateral {
+        Some(l) => unit(cross(l, up))?,
+        None => long_axis(orig, up)?,
+    };
+    let span = Span::new(orig, up, axis)?;
+    let h = |k: usize| span.h(tree.pos[k]);
+    let mut ground = ground_leaves(tree, up, span.lo, span.lo + span.height);
     if ground.len() < 4 {
         return None;
     }
     ground.sort_by(|&a, &b| h(a).total_cmp(&h(b)));
     ground.truncate(8);
-    let axis = match lateral {
-        Some(l) => unit(cross(l, up))?,
-        None => long_axis(orig, up)?,
-    };
     let across = cross(up, axis);
     let mut best: Option<Body> = None;
     let g = ground.len();
@@ -984,7 +1018,7 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
                         continue;
                     }
                     let Some(body) =
-                        fit_quadruped(tree, orig, up, axis, [rear, front], [&[r1, r2], &[f1, f2]])
+                        fit_quadruped(tree, &span, [rear, front], [&[r1, r2], &[f1, f2]])
                     else {
                         continue;
                     };
@@ -1004,23 +1038,13 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
 /// named on the side the mesh faces (its left when left = up × forward points the way the
 /// mesh faces), the other side's names are absent.
 fn classify_side_view(tree: &Tree, orig: &[Vec3], up: Vec3, facing: Vec3) -> Option<Body> {
-    let (lo, hi) = extent(orig, up);
     let axis = unit(cross(up, facing))?;
-    let mut ground = ground_leaves(tree, up, lo, hi);
+    let span = Span::new(orig, up, axis)?;
+    let mut ground = ground_leaves(tree, up, span.lo, span.lo + span.height);
     let h = |k: usize| dot(tree.pos[k], up);
     ground.sort_by(|&a, &b| h(a).total_cmp(&h(b)));
     ground.truncate(8);
-    // From a leaf up to the first branching.
-    let junction = |leaf: usize| {
-        let mut prev = leaf;
-        let mut x = *tree.adj[leaf].iter().next()?;
-        while tree.adj[x].len() == 2 {
-            let next = *tree.adj[x].iter().find(|&&b| b != prev)?;
-            prev = x;
-            x = next;
-        }
-        (tree.adj[x].len() > 2).then_some(x)
-    };
+    let junction = |leaf: usize| tree.chain_to_branching(leaf).map(|(_, j)| j);
     let mut best: Option<Body> = None;
     for (i, &a) in ground.iter().enumerate() {
         for &b in &ground[i + 1..] {
@@ -1030,8 +1054,7 @@ fn classify_side_view(tree: &Tree, orig: &[Vec3], up: Vec3, facing: Vec3) -> Opt
             if rear == front {
                 continue;
             }
-            let Some(body) = fit_quadruped(tree, orig, up, axis, [rear, front], [&[r], &[f]])
-            else {
+            let Some(body) = fit_quadruped(tree, &span, [rear, front], [&[r], &[f]]) else {
                 continue;
             };
             if best.as_ref().is_none_or(|x| body.confidence > x.confidence) {
@@ -1044,20 +1067,10 @@ fn classify_side_view(tree: &Tree, orig: &[Vec3], up: Vec3, facing: Vec3) -> Opt
 
 /// How well a quadruped fits with its rear and front junctions `at` (in that order along
 /// `axis`) and the legs `feet` hanging from each (two each, or one each on a side view).
-fn fit_quadruped(
-    tree: &Tree,
-    orig: &[Vec3],
-    up: Vec3,
-    axis: Vec3,
-    at: [usize; 2],
-    feet: [&[usize]; 2],
-) -> Option<Body> {
+fn fit_quadruped(tree: &Tree, span: &Span, at: [usize; 2], feet: [&[usize]; 2]) -> Option<Body> {
     let [rear, front] = at;
-    let (lo, hi) = extent(orig, up);
-    let height = hi - lo;
-    let h = |k: usize| (dot(tree.pos[k], up) - lo) / height;
-    let (alo, ahi) = extent(orig, axis);
-    let length = ahi - alo;
+    let Span { up, axis, length, .. } = *span;
+    let h = |k: usize| span.h(tree.pos[k]);
     let spine = tree.path(rear, front);
     let on_spine: BTreeSet<usize> = spine.iter().copied().collect();
     let legs: Vec<(usize, usize)> =
@@ -1204,19 +1217,6 @@ fn split_fused_legs(tree: &mut Tree, up: Vec3, lateral: Option<Vec3>) -> usize {
         return 0;
     }
     let s = |v: u32| dot(orig[v as usize], across);
-    // From a leaf to the joint before the first branching, leaf first.
-    let chain_of = |leaf: usize| {
-        let mut chain = vec![leaf];
-        let mut prev = leaf;
-        let mut x = *tree.adj[leaf].iter().next()?;
-        while tree.adj[x].len() == 2 {
-            chain.push(x);
-            let next = *tree.adj[x].iter().find(|&&b| b != prev)?;
-            prev = x;
-            x = next;
-        }
-        (tree.adj[x].len() > 2).then_some((chain, x))
-    };
     // Vertices' spread across the body (10th to 90th percentile) and their middle (median).
     let spread = |vs: &mut dyn Iterator<Item = u32>| {
         let mut c: Vec<Real> = vs.map(s).collect();
@@ -1241,7 +1241,7 @@ fn split_fused_legs(tree: &mut Tree, up: Vec3, lateral: Option<Vec3>) -> usize {
     let chains: Vec<(Vec<usize>, usize, Real, Real)> = ground
         .iter()
         .filter_map(|&leaf| {
-            let (chain, junction) = chain_of(leaf)?;
+            let (chain, junction) = tree.chain_to_branching(leaf)?;
             let (width, middle) = spread(&chain)?;
             Some((chain, junction, width, middle))
         })

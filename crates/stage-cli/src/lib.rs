@@ -171,20 +171,24 @@ pub fn read_input(path: Option<&Path>) -> Result<Vec<u8>, CliError> {
     Ok(buf)
 }
 
-/// Writes `bytes` to `path` atomically, or to stdout (never to a terminal).
-pub fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<(), CliError> {
+/// Writes what `fill` writes to `path` atomically ([`write_atomic_with`]), or to stdout
+/// through a 1 MiB buffer, like a file's (stdout alone flushes at every newline) — never
+/// to a terminal: then `refusal` is the error, with nothing written.
+pub fn write_output_with(
+    path: Option<&Path>,
+    refusal: &str,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), CliError> {
     match path {
-        Some(p) => write_atomic(p, bytes),
+        Some(p) => write_atomic_with(p, fill),
         None => {
             let stdout = std::io::stdout();
             if stdout.is_terminal() {
-                return Err(CliError::msg(
-                    "refusing to write a binary frame to a terminal: use -o PATH or a pipe",
-                ));
+                return Err(CliError::msg(refusal));
             }
-            let mut lock = stdout.lock();
-            lock.write_all(bytes)
-                .and_then(|()| lock.flush())
+            let mut w = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
+            fill(&mut w)
+                .and_then(|()| w.flush())
                 .map_err(|e| CliError::msg(format!("<stdout>: {e}")))
         }
     }
@@ -476,34 +480,18 @@ pub fn read_frame<T: rig_ir::Payload>(path: Option<&Path>) -> Result<T, CliError
 
 /// Encodes `value` and writes it to `path` or stdout.
 pub fn write_frame<T: rig_ir::Payload>(path: Option<&Path>, value: &T) -> Result<usize, CliError> {
-    value.validate().map_err(|source| {
-        CliError::msg(chain(&rig_ir::FrameError::Invalid { kind: T::KIND, source }))
-    })?;
+    rig_ir::validate_frame(value).map_err(|e| CliError::msg(chain(&e)))?;
     // Streamed into the file or the pipe: the frame is never whole in memory.
     let mut size = 0;
-    let mut fill = |w: &mut dyn Write| -> std::io::Result<()> {
+    let refusal = "refusing to write a binary frame to a terminal: use -o PATH or a pipe";
+    write_output_with(path, refusal, |w| {
         // A buffer of a concrete type: the encoder's many small writes are inlined copies,
         // not calls through `dyn Write`.
         let mut w = std::io::BufWriter::with_capacity(1 << 20, w);
         size = rig_ir::write_unvalidated(value, &mut w)
             .map_err(|e| std::io::Error::other(chain(&e)))?;
         w.flush()
-    };
-    match path {
-        Some(p) => write_atomic_with(p, &mut fill)?,
-        None => {
-            let stdout = std::io::stdout();
-            if stdout.is_terminal() {
-                return Err(CliError::msg(
-                    "refusing to write a binary frame to a terminal: use -o PATH or a pipe",
-                ));
-            }
-            let mut lock = stdout.lock();
-            fill(&mut lock)
-                .and_then(|()| lock.flush())
-                .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
-        }
-    }
+    })?;
     Ok(size)
 }
 

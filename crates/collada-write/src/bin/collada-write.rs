@@ -1,6 +1,6 @@
 //! `collada-write`: reads a rig frame, writes a skinned COLLADA document.
 
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::Parser;
@@ -149,21 +149,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
             collada_write::write_document(&rig, &options, w).map_err(std::io::Error::other)
         })
     };
-    match cli.io.output.as_deref() {
-        Some(out) => stage_cli::write_atomic_with(out, write)?,
-        None => {
-            let stdout = std::io::stdout();
-            if stdout.is_terminal() {
-                return Err(CliError::msg(
-                    "refusing to print a whole COLLADA document to a terminal: use -o FILE.dae or a pipe",
-                ));
-            }
-            let mut lock = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
-            write(&mut lock)
-                .and_then(|()| lock.flush())
-                .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
-        }
-    }
+    stage_cli::write_output_with(
+        cli.io.output.as_deref(),
+        "refusing to print a whole COLLADA document to a terminal: use -o FILE.dae or a pipe",
+        write,
+    )?;
     // Names that could not go into the document as they are.
     let joints = &rig.skeleton.joints;
     let ids = joints.iter().filter(|j| collada_write::sanitize(&j.name) != j.name).count();

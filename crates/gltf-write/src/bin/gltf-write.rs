@@ -1,6 +1,5 @@
 //! `gltf-write`: reads a rig frame, writes a skinned glTF 2.0 model (.glb or .gltf + .bin).
 
-use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -106,16 +105,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
         }
         (_, None) => {
             let glb = doc.glb().map_err(|e| CliError::about(&shown, &e))?;
-            let stdout = std::io::stdout();
-            if stdout.is_terminal() {
-                return Err(CliError::msg(
-                    "refusing to write a binary .glb to a terminal: use -o FILE.glb or a pipe",
-                ));
-            }
-            let mut lock = stdout.lock();
-            lock.write_all(&glb)
-                .and_then(|()| lock.flush())
-                .map_err(|e| CliError::msg(format!("<stdout>: {e}")))?;
+            stage_cli::write_output_with(
+                None,
+                "refusing to write a binary .glb to a terminal: use -o FILE.glb or a pipe",
+                |w| w.write_all(&glb),
+            )?;
             glb.len()
         }
     };

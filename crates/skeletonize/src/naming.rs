@@ -96,6 +96,8 @@ enum Role {
     Hand(Side),
     /// Finger joints 1 (the knuckle) to 4 (the tip's end).
     Finger(Side, Digit, u8),
+    /// A finger's (not the thumb's) metacarpal base: a hand's palm bones.
+    Metacarpal(Side, Digit),
     UpLeg(Side),
     Leg(Side),
     Foot(Side),
@@ -157,6 +159,20 @@ fn name_of(role: Role, scheme: Scheme, kind: BodyKind) -> String {
                 Scheme::Mixamo => format!("{}Hand{mixamo}{k}", side(s)),
                 Scheme::Unity => format!("{}{unity}{unity_k}", side(s)),
                 Scheme::Blender => format!("{blender}.{k:02}{}", side(s)),
+            }
+        }
+        Role::Metacarpal(s, d) => {
+            let (mixamo, unity, k) = match d {
+                Digit::Thumb | Digit::Index => ("Index", "Index", 1),
+                Digit::Middle => ("Middle", "Middle", 2),
+                Digit::Ring => ("Ring", "Ring", 3),
+                Digit::Pinky => ("Pinky", "Little", 4),
+            };
+            match scheme {
+                Scheme::Mixamo => format!("{}Hand{mixamo}Metacarpal", side(s)),
+                Scheme::Unity => format!("{}{unity}Metacarpal", side(s)),
+                // Rigify's palm bones, index to pinky.
+                Scheme::Blender => format!("palm.{k:02}{}", side(s)),
             }
         }
         Role::UpLeg(s) => limb(s, "UpLeg", "UpperLeg", "thigh"),
@@ -399,9 +415,10 @@ const BEND_COST: Real = 0.5;
 /// Aligns the chain `path` (joints after `base`; the last is the chain's end and takes the
 /// last name) to names usually at `targets` (fractions of the chain's length from `base`,
 /// increasing, the last 1): a monotone alignment minimising Σ |fraction − target| over
-/// matched joints, [`INSERT`] per name split in, [`MERGE`] + [`BEND_COST`] × bend per
+/// matched joints, `splits.insert` ([`INSERT`]) per name split in, [`MERGE`] + [`BEND_COST`] × bend per
 /// joint merged away.
-fn align(tree: &Tree, base: usize, path: &[usize], targets: &[Real]) -> Vec<Slot> {
+fn align(tree: &Tree, base: usize, path: &[usize], targets: &[Real], splits: Splits) -> Vec<Slot> {
+    let insert = splits.insert;
     let m = path.len();
     let r = targets.len();
     let mut full = vec![base];
@@ -419,7 +436,7 @@ fn align(tree: &Tree, base: usize, path: &[usize], targets: &[Real]) -> Vec<Slot
             let span = dist(tree.pos[full[i]], tree.pos[full[i + 1]])
                 + full.get(i + 2).map_or(0.0, |&n| dist(tree.pos[full[i + 1]], tree.pos[n]));
             let weight = (span / (0.25 * total)).min(1.0);
-            MERGE + BEND_COST * weight * bend(tree, &full, i + 1)
+            MERGE + splits.bend_cost * weight * bend(tree, &full, i + 1)
         })
         .collect();
     // dp[i][q]: the first i joints and the first q names placed. 0 merge, 1 match, 2 insert.
@@ -447,8 +464,8 @@ fn align(tree: &Tree, base: usize, path: &[usize], targets: &[Real]) -> Vec<Slot
                 }
             }
             // Name q gets a joint split in (never the last name).
-            if q + 1 < r && here + INSERT < dp[i][q + 1] {
-                dp[i][q + 1] = here + INSERT;
+            if q + 1 < r && here + insert < dp[i][q + 1] {
+                dp[i][q + 1] = here + insert;
                 how[i][q + 1] = 2;
             }
         }
@@ -467,7 +484,8 @@ fn align(tree: &Tree, base: usize, path: &[usize], targets: &[Real]) -> Vec<Slot
             _ => q -= 1,
         }
     }
-    // A split name goes evenly between its matched neighbours' fractions.
+    // A split name goes evenly between its matched neighbours' fractions (or, with
+    // `splits.at_targets`, at its own where that lies between them).
     let frac = |s: &Slot| match *s {
         Slot::Joint(i) => t[i],
         Slot::Split(f) => f,
@@ -482,8 +500,13 @@ fn align(tree: &Tree, base: usize, path: &[usize], targets: &[Real]) -> Vec<Slot
             let lo = if start == 0 { 0.0 } else { frac(&slots[start - 1]) };
             let hi = frac(&slots[q.min(r - 1)]);
             let count = (q - start + 1) as Real;
+            let inside = targets[start..q].iter().all(|&x| x > lo && x < hi);
             for (k, s) in slots[start..q].iter_mut().enumerate() {
-                *s = Slot::Split(lo + (hi - lo) * (k as Real + 1.0) / count);
+                *s = Slot::Split(if splits.at_targets && inside {
+                    targets[start + k]
+                } else {
+                    lo + (hi - lo) * (k as Real + 1.0) / count
+                });
             }
         } else {
             q += 1;
@@ -508,10 +531,40 @@ fn apply_chain(
     roles: &[Role],
     targets: &[Real],
 ) -> (Vec<usize>, u64, u64) {
+    apply_chain_splitting(tree, base, path, roles, targets, Splits::USUAL)
+}
+
+/// How [`align`] splits names in: the cost of one, and whether it goes at its target.
+#[derive(Clone, Copy)]
+struct Splits {
+    insert: Real,
+    at_targets: bool,
+    /// [`BEND_COST`].
+    bend_cost: Real,
+}
+
+impl Splits {
+    const USUAL: Splits = Splits { insert: INSERT, at_targets: false, bend_cost: BEND_COST };
+    /// A hand's fingers: the contraction's joints along a finger are seldom its knuckles
+    /// (the first often sits where the fingers' chains leave the palm), so only joints
+    /// near a name's usual place keep it; the others are merged and the names split in
+    /// where they usually are.
+    const FINGER: Splits = Splits { insert: 0.02, at_targets: true, bend_cost: 0.0 };
+}
+
+/// [`apply_chain`] with [`Splits`].
+fn apply_chain_splitting(
+    tree: &mut Tree,
+    base: usize,
+    path: &[usize],
+    roles: &[Role],
+    targets: &[Real],
+    splits: Splits,
+) -> (Vec<usize>, u64, u64) {
     if path.is_empty() {
         return (Vec::new(), 0, 0);
     }
-    let slots = align(tree, base, path, targets);
+    let slots = align(tree, base, path, targets, splits);
     let mut full = vec![base];
     full.extend_from_slice(path);
     let total = tree.arc(&full).max(1e-300);
@@ -607,7 +660,8 @@ fn apply_chain(
             }
             tree.vertices[o] = keep;
         }
-        tree.vertices[k] = taken;
+        // (Added to what it holds already: merged joints' vertices nearest to it.)
+        tree.vertices[k].extend(taken);
     }
     (named, merged, added)
 }
@@ -911,15 +965,16 @@ fn hand_of(tree: &Tree, attach: usize, first: usize, far: usize) -> (usize, Vec<
     (main[i], leaves)
 }
 
-/// The principal direction of the points across `up` (the body's length).
-fn long_axis(orig: &[Vec3], up: Vec3) -> Option<Vec3> {
-    let a = unit(level(if up[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }, up))?;
-    let b = cross(up, a);
-    let n = orig.len().max(1) as Real;
+/// The principal direction of `points` across `axis` (unit): the larger eigenvector of
+/// their covariance in the plane normal to it (of a body's vertices across up: its length).
+fn principal_across(points: &[Vec3], axis: Vec3) -> Option<Vec3> {
+    let a = unit(level(if axis[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }, axis))?;
+    let b = cross(axis, a);
+    let n = points.len().max(1) as Real;
     let (ma, mb) =
-        orig.iter().fold((0.0, 0.0), |(x, y), &p| (x + dot(p, a) / n, y + dot(p, b) / n));
+        points.iter().fold((0.0, 0.0), |(x, y), &p| (x + dot(p, a) / n, y + dot(p, b) / n));
     let (mut caa, mut cab, mut cbb) = (0.0, 0.0, 0.0);
-    for &p in orig {
+    for &p in points {
         let (x, y) = (dot(p, a) - ma, dot(p, b) - mb);
         caa += x * x;
         cab += x * y;
@@ -975,7 +1030,7 @@ fn classify_quadruped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3
     }
     let axis = match lateral {
         Some(l) => unit(cross(l, up))?,
-        None => long_axis(orig, up)?,
+        None => principal_across(orig, up)?,
     };
     let span = Span::new(orig, up, axis)?;
     let h = |k: usize| span.h(tree.pos[k]);
@@ -1208,7 +1263,7 @@ const FUSED_WIDTH: Real = 1.6;
 /// body's long axis. Returns how many chains were split.
 fn split_fused_legs(tree: &mut Tree, up: Vec3, lateral: Option<Vec3>) -> usize {
     let orig = tree.orig;
-    let Some(across) = lateral.or_else(|| long_axis(orig, up).map(|a| cross(up, a))) else {
+    let Some(across) = lateral.or_else(|| principal_across(orig, up).map(|a| cross(up, a))) else {
         return 0;
     };
     let (lo, hi) = extent(orig, up);
@@ -1297,15 +1352,16 @@ fn split_fused_legs(tree: &mut Tree, up: Vec3, lateral: Option<Vec3>) -> usize {
 
 /// A hand: a joint (the palm) with four or more branches that are fingers — chains of
 /// two or more joints whose farthest leaves lie within 60° of their mean direction from
-/// the palm, with lengths within a factor 3 of each other. The fit.
-fn classify_hand(tree: &Tree) -> Real {
-    let mut best: Real = 0.0;
+/// the palm, with lengths within a factor 3 of each other. The best fit: the palm and the
+/// fingers' farthest leaves.
+fn classify_hand(tree: &Tree) -> Option<HandFit> {
+    let mut best: Option<HandFit> = None;
     for q in 0..tree.len() {
         if tree.removed[q] || tree.adj[q].len() < 4 {
             continue;
         }
         // Each branch's farthest leaf, its direction and length.
-        let dirs: Vec<(Vec3, Real)> = tree.adj[q]
+        let dirs: Vec<(Vec3, Real, usize)> = tree.adj[q]
             .iter()
             .filter_map(|&first| {
                 let part = beyond(tree, first, q);
@@ -1315,7 +1371,7 @@ fn classify_hand(tree: &Tree) -> Real {
                     .map(|&k| (k, tree.arc(&tree.path(q, k))))
                     .max_by(|x, y| x.1.total_cmp(&y.1))?;
                 (tree.path(q, leaf).len() >= 3).then_some(())?;
-                unit(sub(tree.pos[leaf], tree.pos[q])).map(|u| (u, len))
+                unit(sub(tree.pos[leaf], tree.pos[q])).map(|u| (u, len, leaf))
             })
             .collect();
         let mut chosen: Vec<usize> = (0..dirs.len()).collect();
@@ -1331,9 +1387,41 @@ fn classify_hand(tree: &Tree) -> Real {
         let (mn, mx) = chosen
             .iter()
             .fold((Real::INFINITY, 0.0 as Real), |(a, b), &i| (a.min(dirs[i].1), b.max(dirs[i].1)));
-        best = best.max(ramp(mn / mx.max(1e-300), 0.2, 0.35));
+        let fit = ramp(mn / mx.max(1e-300), 0.2, 0.35);
+        if best.as_ref().is_none_or(|b| fit > b.fit) {
+            let fingers = chosen.iter().map(|&i| dirs[i].2).collect();
+            best = Some(HandFit { fit, palm: q, fingers });
+        }
     }
     best
+}
+
+/// A tree that fits a hand: its palm joint and its fingers' leaves.
+struct HandFit {
+    fit: Real,
+    palm: usize,
+    fingers: Vec<usize>,
+}
+
+/// Merges into the palm `hand` every joint that several fingers' chains (to `leaves`)
+/// share; returns how many.
+fn merge_palm(tree: &mut Tree, hand: usize, leaves: &[usize]) -> u64 {
+    let mut merged = 0;
+    loop {
+        let paths: Vec<Vec<usize>> = leaves.iter().map(|&l| tree.path(hand, l)).collect();
+        let shared = paths.iter().find_map(|p| {
+            let j = *p.get(1)?;
+            (paths.iter().filter(|q| q.get(1) == Some(&j)).count() > 1 && !leaves.contains(&j))
+                .then_some(j)
+        });
+        match shared {
+            Some(j) => {
+                tree.merge(j, hand);
+                merged += 1;
+            }
+            None => return merged,
+        }
+    }
 }
 
 /// What [`name_skeleton`] made of the joints.
@@ -1496,11 +1584,15 @@ pub(crate) fn name_skeleton(
     let body = match best.filter(|b| forced || b.confidence >= MIN_CONFIDENCE) {
         Some(b) => b,
         None => {
-            let hand = classify_hand(&tree);
-            let kind = if hand >= MIN_CONFIDENCE { BodyKind::Hand } else { BodyKind::Other };
+            if let Some(hand) = classify_hand(&tree).filter(|h| h.fit >= MIN_CONFIDENCE) {
+                let fit = hand.fit;
+                return Ok(match apply_hand(tree, hand, norm, scheme, up.0) {
+                    Some(named) => named,
+                    None => unnamed(joints, BodyKind::Hand, fit, up.0),
+                });
+            }
             drop(tree);
-            let confidence = if kind == BodyKind::Hand { hand } else { 0.0 };
-            return Ok(unnamed(joints, kind, confidence, up.0));
+            return Ok(unnamed(joints, BodyKind::Other, 0.0, up.0));
         }
     };
     let mut named = apply(tree, body, norm, scheme, plane);
@@ -1530,6 +1622,175 @@ fn merge_close_junctions(tree: &mut Tree, gap: Real) -> usize {
         tree.merge(from, into);
         merged += 1;
     }
+}
+
+/// Where a hand's finger joints usually are, as fractions of the chain from the wrist to
+/// the tip's end: the metacarpal's base, the knuckle, the middle and the last joint, the
+/// tip's end. From segment lengths as fractions of the hand's length (Buchholz, Armstrong
+/// and Goldstein 1992; middle finger: carpometacarpal joint 0.07 from the wrist,
+/// metacarpal 0.373, phalanges 0.277, 0.170, 0.108; index and little finger alike within
+/// 0.02).
+const FINGER_AT: [Real; 5] = [0.075, 0.46, 0.73, 0.89, 1.0];
+/// The thumb's: the carpometacarpal joint, the knuckle, the joint, the tip's end
+/// (the same source: 0.1 from the wrist, metacarpal 0.251, phalanges 0.196 and 0.158).
+const THUMB_AT: [Real; 4] = [0.14, 0.5, 0.78, 1.0];
+
+/// Names a hand on its own (see [`HandFit`]) and roots it at the wrist. Joints the
+/// fingers share are merged into the palm joint, which becomes the wrist (`Hand`): moved
+/// to the wrist's end of its region when nothing else hangs from it (else the longest
+/// other branch, a forearm, leads to the root). The fingers fan out across the hand; the
+/// thumb is the fan's end that points farther from the other fingers, then index, middle,
+/// ring and pinky; each finger gets a metacarpal and four joints at [`FINGER_AT`], the
+/// thumb four at [`THUMB_AT`]. The side follows from where the palm faces — where the
+/// thumb stands out of the fingers' fan and the fingers curl to: a left hand's palm faces
+/// fingers × thumb. `None` when the fingers give no directions.
+fn apply_hand(
+    mut tree: Tree<'_>,
+    hand: HandFit,
+    norm: Normalization,
+    scheme: Scheme,
+    up: usize,
+) -> Option<Named> {
+    let old_n = tree.len();
+    let palm = hand.palm;
+    let base = tree.pos[palm];
+    let chain = |tree: &Tree, l: usize| tree.path(palm, l)[1..].to_vec();
+    let length = |tree: &Tree, l: usize| tree.arc(&tree.path(palm, l));
+    let dir = |tree: &Tree, l: usize| unit(sub(tree.pos[l], base)).unwrap_or([0.0; 3]);
+    let mean_dir =
+        |tree: &Tree, ls: &[usize]| unit(ls.iter().fold([0.0; 3], |m, &l| add(m, dir(tree, l))));
+    // Every branch's farthest leaf. Fingers outside the classifier's cone (a pinky spread
+    // wide) join while they point no farther back than sideways and are not short; an
+    // arm points back.
+    let seed = mean_dir(&tree, &hand.fingers)?;
+    let mut branches: Vec<(usize, Real)> = tree.adj[palm]
+        .iter()
+        .filter_map(|&first| {
+            beyond(&tree, first, palm)
+                .into_iter()
+                .filter(|&k| tree.adj[k].len() <= 1)
+                .map(|k| (k, length(&tree, k)))
+                .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+        })
+        .collect();
+    branches.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let mut leaves: Vec<usize> =
+        branches.iter().map(|b| b.0).filter(|l| hand.fingers.contains(l)).take(5).collect();
+    let longest =
+        branches.iter().filter(|b| leaves.contains(&b.0)).map(|b| b.1).fold(0.0, Real::max);
+    for &(l, len) in &branches {
+        if leaves.len() < 5
+            && !leaves.contains(&l)
+            && dot(dir(&tree, l), seed) > -0.6
+            && len >= 0.3 * longest
+        {
+            leaves.push(l);
+        }
+    }
+    let along = mean_dir(&tree, &leaves)?;
+    let arm = branches
+        .iter()
+        .find(|&&(l, len)| {
+            !leaves.contains(&l) && dot(dir(&tree, l), along) < -0.6 && len > 0.5 * longest
+        })
+        .map(|b| b.0);
+    let mut merged = merge_palm(&mut tree, palm, &leaves);
+    let mut added = 0;
+    // Each finger's place: the mean of its chain's joints; across the hand: the direction
+    // the fingers fan out in (the principal one of their places across `along`).
+    let places: Vec<Vec3> = leaves
+        .iter()
+        .map(|&l| {
+            let c = chain(&tree, l);
+            let m = c.iter().fold([0.0; 3], |m, &k| add(m, tree.pos[k]));
+            sub(scale(m, 1.0 / c.len() as Real), base)
+        })
+        .collect();
+    let mut across = principal_across(&places, along)?;
+    // The thumb is the one of the fan's two ends that points farther from the other
+    // fingers (a thumb always diverges); `across` points to it.
+    let mut order: Vec<usize> = (0..leaves.len()).collect();
+    order.sort_by(|&x, &y| {
+        dot(places[x], across).total_cmp(&dot(places[y], across)).then(x.cmp(&y))
+    });
+    let away = |tree: &Tree, i: usize| {
+        let rest: Vec<usize> = leaves.iter().copied().filter(|&k| k != leaves[i]).collect();
+        mean_dir(tree, &rest).map_or(1.0, |m| dot(dir(tree, leaves[i]), m))
+    };
+    let (first, last) = (order[0], order[order.len() - 1]);
+    if away(&tree, first) < away(&tree, last) {
+        across = scale(across, -1.0);
+        order.reverse();
+    }
+    let (t, fan) = order.split_last()?;
+    let thumb = leaves[*t];
+    // Index to pinky from the thumb's side.
+    let others: Vec<usize> = fan.iter().rev().map(|&i| leaves[i]).collect();
+    let rest = fan.iter().fold([0.0; 3], |m, &i| add(m, places[i]));
+    let thumb_at = sub(places[*t], scale(rest, 1.0 / fan.len() as Real));
+    // The palm faces where the thumb stands out of the fingers' fan and the fingers curl
+    // to; a left hand's palm faces along × across.
+    let normal = cross(along, across);
+    let curl: Real = others
+        .iter()
+        .map(|&l| {
+            let c = chain(&tree, l);
+            dot(sub(tree.pos[l], tree.pos[c[0]]), normal)
+        })
+        .sum::<Real>()
+        / others.len() as Real;
+    let palm_side = dot(thumb_at, normal) + curl;
+    let side = if palm_side >= 0.0 { Side::Left } else { Side::Right };
+    // The wrist.
+    let root = match arm {
+        Some(end) => end,
+        None => {
+            // The palm's part behind the joint is a tube from the joint to the wrist's end:
+            // its vertices' mean depth is half the way there (also where the end is cut at
+            // a slant). The joint moves back along the fingers' direction (it is centred).
+            let behind: Vec<Vec3> = tree.vertices[palm]
+                .iter()
+                .map(|&v| sub(tree.orig[v as usize], base))
+                .filter(|&d| dot(d, along) < 0.0)
+                .collect();
+            if behind.len() >= 3 {
+                let c = scale(
+                    behind.iter().fold([0.0; 3], |m, &d| add(m, d)),
+                    1.0 / behind.len() as Real,
+                );
+                let depth = 2.0 * dot(c, along);
+                tree.pos[palm] = add(base, scale(along, depth));
+            }
+            palm
+        }
+    };
+    tree.role[palm] = Some(Role::Hand(side));
+    let digits = std::iter::once(thumb).chain(others.iter().copied());
+    for (d, leaf) in digits.enumerate() {
+        let digit = DIGITS[d];
+        let targets: &[Real] = if digit == Digit::Thumb { &THUMB_AT } else { &FINGER_AT };
+        let metacarpal = (digit != Digit::Thumb).then_some(Role::Metacarpal(side, digit));
+        let roles: Vec<Role> =
+            metacarpal.into_iter().chain((1..=4).map(|k| Role::Finger(side, digit, k))).collect();
+        let path = chain(&tree, leaf);
+        let (_, m, a) =
+            apply_chain_splitting(&mut tree, palm, &path, &roles, targets, Splits::FINGER);
+        merged += m;
+        added += a;
+    }
+    let mut up_v = [0.0; 3];
+    up_v[up] = 1.0;
+    let report = BodyReport {
+        kind: BodyKind::Hand,
+        confidence: hand.fit,
+        up: up_v,
+        forward: along,
+        scheme: scheme.name().to_string(),
+        merged,
+        added,
+        split: 0,
+    };
+    Some(finish(tree, old_n, root, norm, scheme, report))
 }
 
 /// `joints` as they are, with a report of their kind (not named) and the up axis `up`.
@@ -1583,21 +1844,7 @@ fn apply(
     // hand); the thumb is the finger reaching farthest forward, then index to pinky.
     for (side, hand, leaves) in &body.hands {
         let (side, hand) = (*side, *hand);
-        loop {
-            let paths: Vec<Vec<usize>> = leaves.iter().map(|&l| tree.path(hand, l)).collect();
-            let shared = paths.iter().find_map(|p| {
-                let j = *p.get(1)?;
-                (paths.iter().filter(|q| q.get(1) == Some(&j)).count() > 1 && !leaves.contains(&j))
-                    .then_some(j)
-            });
-            match shared {
-                Some(j) => {
-                    tree.merge(j, hand);
-                    merged += 1;
-                }
-                None => break,
-            }
-        }
+        merged += merge_palm(&mut tree, hand, leaves);
         let mut fingers: Vec<(usize, Real)> =
             leaves.iter().map(|&l| (l, dot(sub(tree.pos[l], tree.pos[hand]), forward))).collect();
         fingers.sort_by(|a, b| b.1.total_cmp(&a.1));
@@ -1740,9 +1987,29 @@ fn apply(
         }
     }
     tree.role[hips] = Some(Role::Hips);
+    let report = BodyReport {
+        kind: body.kind,
+        confidence: body.confidence,
+        up,
+        forward,
+        scheme: scheme.name().to_string(),
+        merged,
+        added,
+        split: 0,
+    };
+    finish(tree, old_n, hips, norm, scheme, report)
+}
 
-    // Breadth first from the hips.
-    let (order, parent) = tree.breadth_first(hips);
+/// Numbers the named tree breadth first from `root` and pairs its left and right joints.
+fn finish(
+    mut tree: Tree<'_>,
+    old_n: usize,
+    root: usize,
+    norm: Normalization,
+    scheme: Scheme,
+    report: BodyReport,
+) -> Named {
+    let (order, parent) = tree.breadth_first(root);
     let mut new_index = vec![u32::MAX; tree.len()];
     for (i, &a) in order.iter().enumerate() {
         new_index[a] = i as u32;
@@ -1751,7 +2018,7 @@ fn apply(
     let mut joints = Vec::with_capacity(order.len());
     for &a in &order {
         let mut name = match tree.role[a] {
-            Some(r) => name_of(r, scheme, body.kind),
+            Some(r) => name_of(r, scheme, report.kind),
             None if tree.names[a] == "root" || tree.names[a].is_empty() => format!("joint_{a}"),
             None => tree.names[a].clone(),
         };
@@ -1770,7 +2037,7 @@ fn apply(
         joints.push(Joint {
             name,
             position: norm.to_user(tree.pos[a]),
-            parent: (a != hips).then(|| new_index[parent[a]]),
+            parent: (a != root).then(|| new_index[parent[a]]),
             vertices,
             volume: tree.volume[a],
         });
@@ -1788,16 +2055,6 @@ fn apply(
         }
     }
     new_index.truncate(old_n);
-    let report = BodyReport {
-        kind: body.kind,
-        confidence: body.confidence,
-        up,
-        forward,
-        scheme: scheme.name().to_string(),
-        merged,
-        added,
-        split: 0,
-    };
     Named { joints, new_index, pairs, report }
 }
 
@@ -1808,6 +2065,7 @@ fn side_of_role(r: Role) -> Option<Side> {
         | Role::ForeArm(s)
         | Role::Hand(s)
         | Role::Finger(s, _, _)
+        | Role::Metacarpal(s, _)
         | Role::UpLeg(s)
         | Role::Leg(s)
         | Role::Foot(s)
@@ -1826,6 +2084,7 @@ fn mirror_role(r: Role) -> Role {
         Role::ForeArm(s) => Role::ForeArm(o(s)),
         Role::Hand(s) => Role::Hand(o(s)),
         Role::Finger(s, d, k) => Role::Finger(o(s), d, k),
+        Role::Metacarpal(s, d) => Role::Metacarpal(o(s), d),
         Role::UpLeg(s) => Role::UpLeg(o(s)),
         Role::Leg(s) => Role::Leg(o(s)),
         Role::Foot(s) => Role::Foot(o(s)),
@@ -1891,11 +2150,11 @@ mod tests {
         let tree = Tree::new(&joints, &orig, &radius, None, Normalization::IDENTITY);
         let path = [1, 2, 3, 4, 5];
         // Names at 0.1, 0.5 (the bend), 1: the bend joint (3, at fraction 0.5) is kept.
-        let slots = align(&tree, 0, &path, &[0.1, 0.5, 1.0]);
+        let slots = align(&tree, 0, &path, &[0.1, 0.5, 1.0], Splits::USUAL);
         assert_eq!(slots[1], Slot::Joint(3));
         assert_eq!(slots[2], Slot::Joint(5));
         // Five names on a two-joint chain: three are split in, in order.
-        let slots = align(&tree, 0, &[3, 5], &[0.2, 0.4, 0.6, 0.8, 1.0]);
+        let slots = align(&tree, 0, &[3, 5], &[0.2, 0.4, 0.6, 0.8, 1.0], Splits::USUAL);
         assert_eq!(slots.iter().filter(|s| matches!(s, Slot::Split(_))).count(), 3);
         let mut last = 0.0;
         for s in &slots {

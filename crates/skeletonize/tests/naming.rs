@@ -339,9 +339,87 @@ fn hands_and_other_bodies_are_told_apart() {
         let s = skeleton_of(&path, &Options::default());
         let body = s.report.body.clone().unwrap();
         assert_eq!(body.kind, kind, "{name}: {body:?}");
-        // Not a biped or quadruped: the generic names stay.
-        assert!(body.scheme.is_empty() && s.joints[0].name == "root", "{name}");
+        if kind == BodyKind::Hand {
+            assert!(s.joints[0].name.ends_with("Hand"), "{name}: {:?}", names(&s));
+        } else {
+            // Neither a body nor a hand: the generic names stay.
+            assert!(body.scheme.is_empty() && s.joints[0].name == "root", "{name}");
+        }
     }
+}
+
+const DIGITS: [&str; 5] = ["Thumb", "Index", "Middle", "Ring", "Pinky"];
+
+/// Every digit's chain from the wrist (`{side}Hand`, the root), in order.
+fn finger_chains(s: &Skeleton, side: &str) -> Vec<Vec<usize>> {
+    let hand = index(s, &format!("{side}Hand"));
+    assert_eq!(hand, 0, "the wrist is the root: {:?}", names(s));
+    DIGITS
+        .iter()
+        .map(|d| {
+            let mut chain = vec![hand];
+            if *d != "Thumb" {
+                chain.push(index(s, &format!("{side}Hand{d}Metacarpal")));
+            }
+            chain.extend((1..=4).map(|k| index(s, &format!("{side}Hand{d}{k}"))));
+            for w in chain.windows(2) {
+                let parent = s.joints[w[1]].parent.map(|p| p as usize);
+                assert_eq!(parent, Some(w[0]), "{d}: {:?}", names(s));
+            }
+            chain
+        })
+        .collect()
+}
+
+/// A hand on its own is rooted at its wrist, each finger a metacarpal and four joints,
+/// the thumb four. The WebXR left hand is named a left hand and mirrored a right one (the
+/// palm faces where the thumb stands out of the fingers' fan), and each named digit's
+/// tip is nearest the artist's tip of that digit.
+#[test]
+fn a_hand_alone_is_rooted_at_the_wrist_with_named_fingers() {
+    let Some(data) = test_data::shared_data() else { return };
+    let dir = data.join("rigged/webxr_hand_left");
+    let gt: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("webxr_hand_left_gt.json")).unwrap(),
+    )
+    .unwrap();
+    let gt_tip = |digit: &str| -> Vec3 {
+        let name = match digit {
+            "Thumb" => "thumb-tip".to_string(),
+            d => format!("{}-finger-tip", d.to_lowercase()),
+        };
+        let j = gt["joints"].as_array().unwrap().iter().find(|j| j["name"] == name.as_str());
+        let p = j.unwrap_or_else(|| panic!("{name}"))["position"].as_array().unwrap().clone();
+        [0, 1, 2].map(|i| p[i].as_f64().unwrap() as Real)
+    };
+    let m = mesh_io::load_path(&dir.join("webxr_hand_left_bind.obj"), None).unwrap();
+    let mut mirrored = m.clone();
+    mirrored.positions.iter_mut().chain(&mut mirrored.normals).for_each(|p| p[0] = -p[0]);
+    mirrored.triangles = m.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    for (mesh, side, flip) in [(m, "Left", 1.0), (mirrored, "Right", -1.0)] {
+        let s = skeleton_of_source(mesh, &Options::default());
+        let body = s.report.body.clone().unwrap();
+        assert_eq!(body.kind, BodyKind::Hand, "{side}: {body:?}");
+        let chains = finger_chains(&s, side);
+        for digit in DIGITS {
+            let mut tip = gt_tip(digit);
+            tip[0] *= flip;
+            let nearest = (0..5)
+                .min_by(|&a, &b| {
+                    let end = |c: usize| s.joints[*chains[c].last().unwrap()].position;
+                    let (da, db) = (rig_geom::dist(end(a), tip), rig_geom::dist(end(b), tip));
+                    da.total_cmp(&db)
+                })
+                .unwrap();
+            assert_eq!(DIGITS[nearest], digit, "{side}: {:?}", names(&s));
+        }
+    }
+    // The bundled low-poly hand: the same chains (its side is not asserted: its thumb
+    // hardly stands out of the fan).
+    let Some(path) = data_mesh("hand_lowres.obj") else { return };
+    let s = skeleton_of(&path, &Options::default());
+    let side = if s.joints[0].name.starts_with("Left") { "Left" } else { "Right" };
+    finger_chains(&s, side);
 }
 
 /// The Unity and Blender spellings, and `none`.

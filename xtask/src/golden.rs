@@ -4,17 +4,10 @@
 
 use std::process::Command;
 
-use crate::{build_release, root, run_ok};
+use crate::{build_release, root, run_ok, STAGES_AND_INSPECT};
 
 pub fn run() -> Result<(), String> {
-    let bin = build_release(&[
-        "mesh-graph",
-        "contract",
-        "skeletonize",
-        "skinweights",
-        "collada-write",
-        "rig-inspect",
-    ])?;
+    let bin = build_release(&STAGES_AND_INSPECT)?;
     let tmp = std::env::temp_dir().join(format!("meshrig-golden-{}.graph", std::process::id()));
     run_ok(
         Command::new(bin.join("mesh-graph"))

@@ -134,6 +134,10 @@ pub fn run_ok(cmd: &mut Command, what: &str) -> Result<(), String> {
     }
 }
 
+/// The five stages' binaries and `rig-inspect`.
+pub const STAGES_AND_INSPECT: [&str; 6] =
+    ["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write", "rig-inspect"];
+
 /// Builds the given binaries in release mode (cargo's progress on stderr); returns the
 /// directory holding them. With `MESHRIG_BIN_DIR` set, nothing is built and that directory
 /// is used (tests, or binaries installed elsewhere).

@@ -6,7 +6,9 @@
 //! - `full`: the whole pipeline with `--joints` = the ground truth's joint count, scored
 //!   against the ground truth (skeleton and skin);
 //! - `default`: the whole pipeline with the default skeleton (its own joint count), scored
-//!   against the ground truth — what a user gets without `--joints`;
+//!   against the ground truth — what a user gets without `--joints`; for a rig whose ground
+//!   truth lacks parts ours has ([`GT_LACKS`]: the elephant's ears and trunk), a second row
+//!   scores our skeleton without them;
 //! - `nogt`: the whole pipeline on every dev mesh, no-ground-truth metrics.
 //!
 //! Every table has a row per skinning method: `--method M` (repeatable) picks them, by
@@ -17,7 +19,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use crate::{build_release, root, run_ok};
+use crate::{build_release, root, run_ok, STAGES_AND_INSPECT};
 
 /// (rig folder, bind mesh, ground truth, has weights)
 const RIGS: [(&str, &str, &str, bool); 6] = [
@@ -28,6 +30,11 @@ const RIGS: [(&str, &str, &str, bool); 6] = [
     ("riggedsimple", "riggedsimple_bind.obj", "riggedsimple_gt.json", true),
     ("simpleskin", "simpleskin_bind.obj", "simpleskin_gt.json", true),
 ];
+
+/// Rigs whose ground truth has no joints where ours has branches: each rig's named joint
+/// whose generic-named branches (and everything below them) are left out of a second row
+/// (the elephant's ground truth has no ears and no trunk: ours hang from `Head`).
+const GT_LACKS: [(&str, &str, &str); 1] = [("elephant", "Head", "ears and trunk")];
 
 struct Ctx {
     bin: PathBuf,
@@ -78,6 +85,72 @@ impl Ctx {
         self.stage("skinweights", &skin_input, &t("rig"), &skin_args)?;
         self.stage("collada-write", &t("rig"), &t("dae"), &[])?;
         Ok(t("dae"))
+    }
+
+    /// Writes the skeleton frame's joints as a skeleton-only `skel-gt-v1` file on `mesh`
+    /// (the scorer reads it as a rig), without the generic-named branches off the joint
+    /// named `under` and everything below them; returns how many joints it kept.
+    fn prune(
+        &self,
+        skeleton: &Path,
+        under: &str,
+        mesh: &Path,
+        out: &Path,
+    ) -> Result<usize, String> {
+        let dump = Command::new(self.bin.join("rig-inspect"))
+            .arg(skeleton)
+            .arg("--json")
+            .stderr(Stdio::inherit())
+            .output()
+            .map_err(|e| format!("cannot start rig-inspect: {e}"))?;
+        if !dump.status.success() {
+            return Err(format!("rig-inspect --json {} failed", skeleton.display()));
+        }
+        let frame: serde_json::Value =
+            serde_json::from_slice(&dump.stdout).map_err(|e| format!("rig-inspect: {e}"))?;
+        let joints = frame["joints"].as_array().ok_or("rig-inspect: no joints")?;
+        let name = |j: usize| joints[j]["name"].as_str().unwrap_or("");
+        let parent = |j: usize| joints[j]["parent"].as_u64().map(|p| p as usize);
+        // A joint goes when its walk up through generic names ends at `under`.
+        let goes = |mut j: usize| loop {
+            if !name(j).starts_with("joint_") {
+                return false;
+            }
+            match parent(j) {
+                Some(p) if name(p) == under => return true,
+                Some(p) if p < joints.len() => j = p,
+                _ => return false,
+            }
+        };
+        let kept: Vec<usize> = (0..joints.len()).filter(|&j| !goes(j)).collect();
+        // Each kept joint's nearest kept ancestor.
+        let up = |j: usize| {
+            let mut p = parent(j);
+            while let Some(q) = p.filter(|&q| q < joints.len()) {
+                match kept.iter().position(|&k| k == q) {
+                    Some(i) => return Some(i),
+                    None => p = parent(q),
+                }
+            }
+            None
+        };
+        let out_joints: Vec<serde_json::Value> = kept
+            .iter()
+            .map(|&j| {
+                serde_json::json!({
+                    "name": name(j),
+                    "parent": up(j).map_or(-1, |i| i as i64),
+                    "position": joints[j]["position"],
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "format": "skel-gt-v1",
+            "mesh_file": mesh.display().to_string(),
+            "joints": out_joints,
+        });
+        std::fs::write(out, doc.to_string()).map_err(|e| format!("{}: {e}", out.display()))?;
+        Ok(kept.len())
     }
 
     /// Scorer JSON for `pred` (against `gt`, or `--nogt`).
@@ -166,8 +239,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     let python =
         String::from_utf8_lossy(&out.stdout).trim().lines().last().unwrap_or("").to_string();
-    let bin =
-        build_release(&["mesh-graph", "contract", "skeletonize", "skinweights", "collada-write"])?;
+    let bin = build_release(&STAGES_AND_INSPECT)?;
     let tmp = std::env::temp_dir().join(format!("meshrig-score-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
     if methods.is_empty() {
@@ -233,6 +305,21 @@ fn gt_table(ctx: &Ctx, data: &Path, exact: bool) -> Result<(), String> {
                 w("avg_l1"),
                 w("retarget_avg")
             );
+            let lacks = GT_LACKS.iter().find(|l| l.0 == dir).filter(|_| !exact);
+            if let Some(&(_, under, what)) = lacks {
+                let skeleton = ctx.tmp.join(format!("{dir}-{tag}.skeleton"));
+                let pruned = ctx.tmp.join(format!("{dir}-{tag}-pruned.json"));
+                let kept = ctx.prune(&skeleton, under, &d.join(mesh), &pruned)?;
+                let s = ctx.score(Some(&d.join(gt)), &pruned, &format!("{dir}-{tag}-pruned"))?;
+                let k = |m: &str| num(&s, &["skeleton", m]);
+                println!(
+                    "| {dir} without the {what} | {method} | {kept} / {n} | {} | {} | {} | {} | - | - | - | - |",
+                    k("cd_j2j"),
+                    k("cd_j2b"),
+                    k("cd_b2b"),
+                    k("iou"),
+                );
+            }
         }
     }
     Ok(())

@@ -1909,16 +1909,9 @@ fn apply(
                     c = sub(c, scale(p.normal, p.side(c)));
                 }
                 // Level with the ankle's height above the sole, in front of it.
-                let k = tree.len();
-                tree.pos.push(c);
-                tree.adj.push(BTreeSet::from([end]));
-                tree.adj[end].insert(k);
                 tree.vertices[end].retain(|v| !front.contains(v));
-                tree.vertices.push(front);
-                tree.names.push(String::new());
-                tree.volume.push(0.0);
-                tree.removed.push(false);
-                tree.role.push(Some(Role::Toe(side)));
+                let k = tree.add(end, c, front, 0.0);
+                tree.role[k] = Some(Role::Toe(side));
                 added += 1;
             }
         } else {
@@ -1941,14 +1934,31 @@ fn apply(
                 let roles = [Role::Neck(0), Role::Head, Role::HeadEnd];
                 count!(apply_chain(&mut tree, chest, &neck, &roles, &[0.3, 0.6, 1.0]));
             } else {
-                // Ears, a jaw or a trunk branch off the head: it is the chain's end.
-                count!(apply_chain(
-                    &mut tree,
-                    chest,
-                    &neck,
-                    &[Role::Neck(0), Role::Head],
-                    &[0.5, 1.0]
-                ));
+                // Ears, a jaw or a trunk branch off the head: it is the chain's end, and
+                // the crown gets the head's end (on the axis from the neck, at the head's
+                // surface) with the head's vertices in its upper half.
+                let (named, m, a) =
+                    apply_chain(&mut tree, chest, &neck, &[Role::Neck(0), Role::Head], &[0.5, 1.0]);
+                merged += m;
+                added += a;
+                let head = named[named.len() - 1];
+                let below = if named.len() >= 2 { named[named.len() - 2] } else { chest };
+                if let Some(d) = unit(sub(tree.pos[head], tree.pos[below])) {
+                    let h = |v: u32| dot(sub(tree.orig[v as usize], tree.pos[head]), d);
+                    let reach = tree.vertices[head].iter().map(|&v| h(v)).fold(0.0, Real::max);
+                    let crown: Vec<u32> = tree.vertices[head]
+                        .iter()
+                        .copied()
+                        .filter(|&v| h(v) > 0.5 * reach)
+                        .collect();
+                    if reach > 0.01 && crown.len() >= 3 {
+                        let top = add(tree.pos[head], scale(d, reach));
+                        tree.vertices[head].retain(|v| !crown.contains(v));
+                        let k = tree.add(head, top, crown, 0.0);
+                        tree.role[k] = Some(Role::HeadEnd);
+                        added += 1;
+                    }
+                }
             }
         }
     } else {

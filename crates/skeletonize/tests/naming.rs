@@ -348,6 +348,28 @@ fn hands_and_other_bodies_are_told_apart() {
     }
 }
 
+/// A head that ears, a trunk or a beak branch off still ends at its crown: the elephant's
+/// and the penguin's `HeadTop_End` hangs from `Head`, above it, beside the other branches.
+#[test]
+fn a_head_with_ears_or_a_beak_still_ends_at_the_crown() {
+    for name in ["elephant.obj", "penguin.obj"] {
+        let Some(path) = data_mesh(name) else {
+            assert!(std::env::var_os("MESHRIG_REQUIRE_DATA").is_none(), "{name} is missing");
+            continue;
+        };
+        let s = skeleton_of(&path, &Options::default());
+        let body = s.report.body.clone().unwrap();
+        assert_eq!(body.kind, BodyKind::Biped, "{name}: {body:?}");
+        let (head, end) = (index(&s, "Head"), index(&s, "HeadTop_End"));
+        assert_eq!(s.joints[end].parent, Some(head as u32), "{name}");
+        let branches = s.joints.iter().filter(|j| j.parent == Some(head as u32)).count();
+        assert!(branches >= 2, "{name}: the head has its other branches: {:?}", names(&s));
+        let rise = dot(sub(at(&s, "HeadTop_End"), at(&s, "Head")), body.up);
+        let neck = dot(sub(at(&s, "Head"), at(&s, "Hips")), body.up);
+        assert!(rise > 0.1 * neck, "{name}: the crown {rise} above the head (hips to head {neck})");
+    }
+}
+
 const DIGITS: [&str; 5] = ["Thumb", "Index", "Middle", "Ring", "Pinky"];
 
 /// Every digit's chain from the wrist (`{side}Hand`, the root), in order.

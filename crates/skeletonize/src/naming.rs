@@ -1780,11 +1780,14 @@ fn apply_hand(
     }
     let mut up_v = [0.0; 3];
     up_v[up] = 1.0;
+    // The hand faces where its palm does (across up, as a body's facing is): the bind
+    // frames of fingers along up roll about it, so that they curl about their x axes.
+    let palm_faces = scale(normal, if palm_side >= 0.0 { 1.0 } else { -1.0 });
     let report = BodyReport {
         kind: BodyKind::Hand,
         confidence: hand.fit,
         up: up_v,
-        forward: along,
+        forward: unit(level(palm_faces, up_v)).unwrap_or(palm_faces),
         scheme: scheme.name().to_string(),
         merged,
         added,

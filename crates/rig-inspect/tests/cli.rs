@@ -251,9 +251,15 @@ fn rig_frames_summarise_weights_and_export_pictures_and_colours() {
     assert!(text.contains("skin: up to 4 influences, distance to bones"), "{text}");
     assert!(text.contains("weights: 810 vertices"), "{text}");
     assert!(text.contains("dominant") && text.contains("weight sum"), "{text}");
-    // Heat map of one joint as OBJ vertex colours: 810 coloured vertices.
+    // Heat map of one joint (the root, the hand's wrist) as OBJ vertex colours: 810
+    // coloured vertices.
+    let json = inspect().arg(&rig).arg("--json").output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let name = |k: usize| v["skeleton"]["joints"][k]["name"].as_str().unwrap().to_string();
+    let root = name(0);
+    assert_eq!(root, "LeftHand");
     let obj = d.join("w.obj");
-    let st = inspect().arg(&rig).args(["--joint", "root", "--obj"]).arg(&obj).status().unwrap();
+    let st = inspect().arg(&rig).args(["--joint", &root, "--obj"]).arg(&obj).status().unwrap();
     assert!(st.success());
     let obj_text = std::fs::read_to_string(&obj).unwrap();
     let coloured = obj_text.lines().filter(|l| l.starts_with("v ") && l.split(' ').count() == 7);
@@ -276,7 +282,7 @@ fn rig_frames_summarise_weights_and_export_pictures_and_colours() {
     let posed = png(&["--pose", "40"], "posed.png");
     assert_ne!(rest, posed);
     assert_eq!(posed, png(&["--pose", "40"], "posed2.png"));
-    assert_ne!(rest, png(&["--joint", "joint_1"], "heat.png"));
+    assert_ne!(rest, png(&["--joint", &name(1)], "heat.png"));
     std::fs::remove_dir_all(&d).unwrap();
 }
 

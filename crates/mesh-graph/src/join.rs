@@ -28,7 +28,8 @@ pub(crate) fn join_components(positions: &[Vec3], edges: &[[u32; 2]]) -> Joined 
     }
     let mut out = Vec::new();
     let mut components_before = None;
-    let tree = KdTree::new(positions);
+    // Built when there is something to join (most meshes are one component).
+    let mut global: Option<KdTree> = None;
     loop {
         // Label components 0.. in order of their lowest vertex.
         let mut label = vec![u32::MAX; n];
@@ -46,6 +47,7 @@ pub(crate) fn join_components(positions: &[Vec3], edges: &[[u32; 2]]) -> Joined 
         if count <= 1 {
             break;
         }
+        let tree = global.get_or_insert_with(|| KdTree::new(positions));
         let mut members: Vec<Vec<u32>> = vec![Vec::new(); count as usize];
         for v in 0..n {
             members[label[v] as usize].push(v as u32);
@@ -61,7 +63,7 @@ pub(crate) fn join_components(positions: &[Vec3], edges: &[[u32; 2]]) -> Joined 
             let mut best: Option<(Real, u32, u32)> = None;
             let small_tree;
             let (query_tree, filter_own) = if verts.len() <= SMALL {
-                (&tree, true)
+                (&*tree, true)
             } else {
                 let others: Vec<u32> =
                     (0..n as u32).filter(|&j| label[j as usize] != c32).collect();

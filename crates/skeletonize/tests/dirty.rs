@@ -223,6 +223,22 @@ fn hands_keep_five_fingers_through_the_proxy() {
             assert!(off <= 0.10, "{}: a fingertip's nearest leaf is {off:.3} off", path.display());
             used[k] = true;
         }
+        // The same hand, side and digits: each named tip near the clean hand's tip of
+        // that name.
+        assert_eq!(s.joints[0].name, direct.joints[0].name, "{}", path.display());
+        let side = s.joints[0].name.trim_end_matches("Hand");
+        for digit in ["Thumb", "Index", "Middle", "Ring", "Pinky"] {
+            let name = format!("{side}Hand{digit}4");
+            let at = |sk: &Skeleton| {
+                sk.joints
+                    .iter()
+                    .find(|j| j.name == name)
+                    .map(|j| j.position)
+                    .unwrap_or_else(|| panic!("{}: no {name}", path.display()))
+            };
+            let off = dist(at(&s), at(&direct)) / diag(&s);
+            assert!(off <= 0.10, "{}: {name} {off:.3} off the clean hand's", path.display());
+        }
     }
 }
 

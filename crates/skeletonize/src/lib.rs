@@ -114,7 +114,7 @@ pub struct Options {
     /// What kind of body to name the skeleton as (see the `naming` module); not with an
     /// exact `joints` count or `keep_curve_skeleton`.
     pub kind: KindChoice,
-    /// How a biped's or quadruped's joints are named.
+    /// How a biped's, quadruped's or hand's joints are named.
     pub scheme: Scheme,
 }
 
@@ -528,7 +528,8 @@ fn skeleton_of(
             _ => format!("joint_{}{}", base[j], sides[j]),
         };
     }
-    // Bipeds and quadrupeds get names that retargeting tools know, rooted at the hips.
+    // Bipeds and quadrupeds get names that retargeting tools know, rooted at the hips; a hand
+    // on its own, rooted at its wrist.
     let mut body = None;
     if options.joints.is_none() && !options.keep_curve_skeleton {
         let given = options.up_axis.is_some() || g.source.up_axis.is_some();

@@ -18,7 +18,8 @@
 //! (a z-up OBJ is still a horse). The body faces the way its toes point (a biped), or
 //! from the hips to the chest (a quadruped); its left is up × forward.
 //!
-//! Bipeds and quadrupeds are re-rooted at the hips and named by a scheme ([`Scheme`]).
+//! Bipeds and quadrupeds are re-rooted at the hips and named by a scheme ([`Scheme`]); a
+//! hand on its own is re-rooted at its wrist ([`apply_hand`]).
 //! Each named chain (spine, neck, arm, leg, finger) gets exactly the joints its names
 //! need: the chain's joints are aligned to the names' usual places along it (fractions of
 //! its length, [`align`]) — a joint that matches no name is merged into its neighbour up
@@ -1455,8 +1456,8 @@ pub(crate) struct BodyMesh<'a> {
     pub norm: Normalization,
 }
 
-/// Classifies `joints` (user units; regions over `mesh`) and, for a biped or quadruped,
-/// names them by `scheme` (see the module docs). `up` is the up axis (0..3) and whether the
+/// Classifies `joints` (user units; regions over `mesh`) and, for a biped, quadruped or
+/// hand, names them by `scheme` (see the module docs). `up` is the up axis (0..3) and whether the
 /// file or the user gave it (else every axis direction is tried); `lateral` the mirror
 /// plane's normal when the skeleton was made symmetric.
 /// `None` when `choice` is [`KindChoice::None`].

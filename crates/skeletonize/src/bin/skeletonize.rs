@@ -117,11 +117,12 @@ struct Cli {
     tip_persistence: f64,
     /// What kind of body to name the skeleton as. Bipeds and quadrupeds are re-rooted at
     /// the hips and named (see --names); each named chain gets the joints its names need
-    /// (joints merged along the chain or split off it).
+    /// (joints merged along the chain or split off it). With `auto`, a hand on its own is
+    /// recognised too, rooted at its wrist and named finger by finger.
     #[arg(long, value_enum, default_value_t = Kind::Auto)]
     skeleton_kind: Kind,
-    /// How a biped's or quadruped's joints are named (sides by the body's own left:
-    /// up × the way its toes point).
+    /// How a biped's, quadruped's or hand's joints are named (sides by the body's own
+    /// left: up × the way its toes point; a hand's by where its palm faces).
     #[arg(long, value_enum, default_value_t = Names::Mixamo)]
     names: Names,
 }

@@ -1939,8 +1939,8 @@ fn apply(
                 count!(apply_chain(&mut tree, chest, &neck, &roles, &[0.3, 0.6, 1.0]));
             } else {
                 // Ears, a jaw or a trunk branch off the head: it is the chain's end, and
-                // the crown gets the head's end (on the axis from the neck, at the head's
-                // surface) with the head's vertices in its upper half.
+                // the crown gets the head's end (on the axis from the neck) with the head's
+                // vertices in its upper half.
                 let (named, m, a) =
                     apply_chain(&mut tree, chest, &neck, &[Role::Neck(0), Role::Head], &[0.5, 1.0]);
                 merged += m;
@@ -1956,7 +1956,10 @@ fn apply(
                         .filter(|&v| h(v) > 0.5 * reach)
                         .collect();
                     if reach > 0.01 && crown.len() >= 3 {
-                        let top = add(tree.pos[head], scale(d, reach));
+                        // On the axis at the crown's mean height: inside the head, as a
+                        // leaf joint sits at its region's centre.
+                        let rise = crown.iter().map(|&v| h(v)).sum::<Real>() / crown.len() as Real;
+                        let top = add(tree.pos[head], scale(d, rise));
                         tree.vertices[head].retain(|v| !crown.contains(v));
                         let k = tree.add(head, top, crown, 0.0);
                         tree.role[k] = Some(Role::HeadEnd);

@@ -164,7 +164,9 @@ fn name_of(role: Role, scheme: Scheme, kind: BodyKind) -> String {
         }
         Role::Metacarpal(s, d) => {
             let (mixamo, unity, k) = match d {
-                Digit::Thumb | Digit::Index => ("Index", "Index", 1),
+                // (The thumb's base is its first finger joint; named so only if asked.)
+                Digit::Thumb => ("Thumb", "Thumb", 0),
+                Digit::Index => ("Index", "Index", 1),
                 Digit::Middle => ("Middle", "Middle", 2),
                 Digit::Ring => ("Ring", "Ring", 3),
                 Digit::Pinky => ("Pinky", "Little", 4),
@@ -416,8 +418,8 @@ const BEND_COST: Real = 0.5;
 /// Aligns the chain `path` (joints after `base`; the last is the chain's end and takes the
 /// last name) to names usually at `targets` (fractions of the chain's length from `base`,
 /// increasing, the last 1): a monotone alignment minimising Σ |fraction − target| over
-/// matched joints, `splits.insert` ([`INSERT`]) per name split in, [`MERGE`] + [`BEND_COST`] × bend per
-/// joint merged away.
+/// matched joints, `splits.insert` ([`INSERT`]) per name split in, [`MERGE`] +
+/// `splits.bend_cost` ([`BEND_COST`]) × bend per joint merged away.
 fn align(tree: &Tree, base: usize, path: &[usize], targets: &[Real], splits: Splits) -> Vec<Slot> {
     let insert = splits.insert;
     let m = path.len();
@@ -1457,9 +1459,9 @@ pub(crate) struct BodyMesh<'a> {
 }
 
 /// Classifies `joints` (user units; regions over `mesh`) and, for a biped, quadruped or
-/// hand, names them by `scheme` (see the module docs). `up` is the up axis (0..3) and whether the
-/// file or the user gave it (else every axis direction is tried); `lateral` the mirror
-/// plane's normal when the skeleton was made symmetric.
+/// hand, names them by `scheme` (see the module docs). `up` is the up axis (0..3) and
+/// whether the file or the user gave it (else every axis direction is tried); `lateral`
+/// the mirror plane's normal when the skeleton was made symmetric.
 /// `None` when `choice` is [`KindChoice::None`].
 pub(crate) fn name_skeleton(
     joints: Vec<Joint>,
@@ -1644,7 +1646,8 @@ const THUMB_AT: [Real; 4] = [0.14, 0.5, 0.78, 1.0];
 /// ring and pinky; each finger gets a metacarpal and four joints at [`FINGER_AT`], the
 /// thumb four at [`THUMB_AT`]. The side follows from where the palm faces — where the
 /// thumb stands out of the fingers' fan and the fingers curl to: a left hand's palm faces
-/// fingers × thumb. `None` when the fingers give no directions.
+/// fingers × thumb. `None` (the joints keep generic names) when fewer than four fingers
+/// or no directions come out.
 fn apply_hand(
     mut tree: Tree<'_>,
     hand: HandFit,
@@ -1687,6 +1690,9 @@ fn apply_hand(
         {
             leaves.push(l);
         }
+    }
+    if leaves.len() < 4 {
+        return None;
     }
     let along = mean_dir(&tree, &leaves)?;
     let arm = branches
@@ -1900,8 +1906,8 @@ fn apply(
             count!(apply_chain(&mut tree, base, &path, &roles, &[0.1, 0.55, 1.0]));
             let fwd = |v: u32| dot(sub(tree.orig[v as usize], tree.pos[end]), forward);
             let reach = tree.vertices[end].iter().map(|&v| fwd(v)).fold(0.0, Real::max);
-            let front: Vec<u32> =
-                tree.vertices[end].iter().copied().filter(|&v| fwd(v) > 0.5 * reach).collect();
+            let (front, heel): (Vec<u32>, Vec<u32>) =
+                tree.vertices[end].iter().partition(|&&v| fwd(v) > 0.5 * reach);
             if reach > 0.01 && front.len() >= 3 {
                 let c = front.iter().fold([0.0; 3], |s, &v| add(s, tree.orig[v as usize]));
                 let mut c = scale(c, 1.0 / front.len() as Real);
@@ -1913,7 +1919,7 @@ fn apply(
                     c = sub(c, scale(p.normal, p.side(c)));
                 }
                 // Level with the ankle's height above the sole, in front of it.
-                tree.vertices[end].retain(|v| !front.contains(v));
+                tree.vertices[end] = heel;
                 let k = tree.add(end, c, front, 0.0);
                 tree.role[k] = Some(Role::Toe(side));
                 added += 1;
@@ -1945,22 +1951,19 @@ fn apply(
                     apply_chain(&mut tree, chest, &neck, &[Role::Neck(0), Role::Head], &[0.5, 1.0]);
                 merged += m;
                 added += a;
-                let head = named[named.len() - 1];
+                let head = named.last().copied().unwrap_or(chest);
                 let below = if named.len() >= 2 { named[named.len() - 2] } else { chest };
                 if let Some(d) = unit(sub(tree.pos[head], tree.pos[below])) {
                     let h = |v: u32| dot(sub(tree.orig[v as usize], tree.pos[head]), d);
                     let reach = tree.vertices[head].iter().map(|&v| h(v)).fold(0.0, Real::max);
-                    let crown: Vec<u32> = tree.vertices[head]
-                        .iter()
-                        .copied()
-                        .filter(|&v| h(v) > 0.5 * reach)
-                        .collect();
+                    let (crown, face): (Vec<u32>, Vec<u32>) =
+                        tree.vertices[head].iter().partition(|&&v| h(v) > 0.5 * reach);
                     if reach > 0.01 && crown.len() >= 3 {
                         // On the axis at the crown's mean height: inside the head, as a
                         // leaf joint sits at its region's centre.
                         let rise = crown.iter().map(|&v| h(v)).sum::<Real>() / crown.len() as Real;
                         let top = add(tree.pos[head], scale(d, rise));
-                        tree.vertices[head].retain(|v| !crown.contains(v));
+                        tree.vertices[head] = face;
                         let k = tree.add(head, top, crown, 0.0);
                         tree.role[k] = Some(Role::HeadEnd);
                         added += 1;

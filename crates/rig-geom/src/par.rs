@@ -7,6 +7,16 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// Below this many indices per extra thread, a thread costs more than it saves.
 const MIN_PER_THREAD: usize = 2048;
 
+/// `0..n` cut into contiguous blocks, one per core (fewer for small `n`), in order.
+fn ranges(n: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(n / MIN_PER_THREAD + 1)
+        .max(1);
+    let block = n.div_ceil(threads).max(1);
+    (0..threads).map(move |t| (t * block).min(n)..((t + 1) * block).min(n))
+}
+
 /// `f(i)` for every `i < n`, in order.
 pub fn map<T: Send>(n: usize, f: &(dyn Fn(usize) -> T + Sync)) -> Vec<T> {
     map_with(n, &|| (), &|i, _: &mut ()| f(i), &mut |_| {})
@@ -32,14 +42,10 @@ pub fn map_with<T: Send, S>(
     f: &(dyn Fn(usize, &mut S) -> T + Sync),
     progress: &mut dyn FnMut(f64),
 ) -> Vec<T> {
-    let threads =
-        std::thread::available_parallelism().map_or(1, |t| t.get()).min(n / MIN_PER_THREAD + 1);
-    let block = n.div_ceil(threads.max(1)).max(1);
     let done = AtomicUsize::new(0);
     std::thread::scope(|scope| {
-        let parts: Vec<_> = (0..threads)
-            .map(|t| {
-                let range = (t * block).min(n)..((t + 1) * block).min(n);
+        let parts: Vec<_> = ranges(n)
+            .map(|range| {
                 let done = &done;
                 scope.spawn(move || {
                     let mut out = Vec::with_capacity(range.len());
@@ -71,16 +77,8 @@ pub fn map_with<T: Send, S>(
 /// `f` of each of one contiguous block of `0..n` per core, in order (for work that folds a
 /// block into one value: a set, a sum).
 pub fn blocks<T: Send>(n: usize, f: &(dyn Fn(std::ops::Range<usize>) -> T + Sync)) -> Vec<T> {
-    let threads =
-        std::thread::available_parallelism().map_or(1, |t| t.get()).min(n / MIN_PER_THREAD + 1);
-    let block = n.div_ceil(threads.max(1)).max(1);
     std::thread::scope(|scope| {
-        let parts: Vec<_> = (0..threads.max(1))
-            .map(|t| {
-                let range = (t * block).min(n)..((t + 1) * block).min(n);
-                scope.spawn(move || f(range))
-            })
-            .collect();
+        let parts: Vec<_> = ranges(n).map(|range| scope.spawn(move || f(range))).collect();
         parts.into_iter().map(|h| h.join().expect("a worker thread panicked")).collect()
     })
 }

@@ -54,15 +54,17 @@ pub(crate) fn remove_islands(
         }
     }
     // The heaviest patch of each (joint, part), over the patches' roots only.
-    let roots: Vec<usize> = (0..m).filter(|&e| root[e] == e as u32).collect();
-    let key = |e: usize| {
-        let vertex = offsets.partition_point(|&o| o as usize <= e) - 1;
-        (influences[e].joint, part[vertex])
-    };
+    let roots: Vec<(usize, (u32, u32))> = (0..m)
+        .filter(|&e| root[e] == e as u32)
+        .map(|e| {
+            let vertex = offsets.partition_point(|&o| o as usize <= e) - 1;
+            (e, (influences[e].joint, part[vertex]))
+        })
+        .collect();
     let mut best: rig_geom::FastMap<(u32, u32), (Real, u32)> = Default::default();
-    for &r in &roots {
+    for &(r, key) in &roots {
         let cand = (mass[r], r as u32);
-        let slot = best.entry(key(r)).or_insert(cand);
+        let slot = best.entry(key).or_insert(cand);
         // Heaviest; ties to the lower entry.
         if cand.0 > slot.0 || (cand.0 == slot.0 && cand.1 < slot.1) {
             *slot = cand;
@@ -70,8 +72,8 @@ pub(crate) fn remove_islands(
     }
     let mut minor = vec![false; m];
     let mut any = false;
-    for &r in &roots {
-        let b = best[&key(r)];
+    for &(r, key) in &roots {
+        let b = best[&key];
         minor[r] = b.1 != r as u32 && mass[r] < MINOR * b.0;
         any |= minor[r];
     }

@@ -98,15 +98,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
             stage_cli::write_atomic(out, &text)?;
             text.len() + doc.bin().len()
         }
-        (_, Some(out)) => {
-            let glb = doc.glb().map_err(|e| CliError::about(&shown, &e))?;
-            stage_cli::write_atomic(out, &glb)?;
-            glb.len()
-        }
-        (_, None) => {
+        (_, out) => {
             let glb = doc.glb().map_err(|e| CliError::about(&shown, &e))?;
             stage_cli::write_output_with(
-                None,
+                out,
                 "refusing to write a binary .glb to a terminal: use -o FILE.glb or a pipe",
                 |w| w.write_all(&glb),
             )?;

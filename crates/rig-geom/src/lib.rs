@@ -1,7 +1,7 @@
 //! Geometry kernels shared by the meshrig stages: `[f64; 3]` vector helpers, axis-aligned
 //! bounding boxes, a static 3-D kd-tree (nearest neighbour with a filter, radius queries),
-//! a CSR graph with Dijkstra, a triangle BVH for segment queries, a point-in-mesh test and
-//! fast generalised winding numbers.
+//! a CSR graph with Dijkstra, a triangle BVH for segment queries, a point-in-mesh test,
+//! fast generalised winding numbers and plane sections.
 //! Everything is deterministic: ties are broken by point index.
 
 mod bvh;
@@ -14,6 +14,7 @@ mod mat4;
 mod mirror;
 pub mod par;
 mod pieces;
+mod section;
 mod union_find;
 mod winding;
 
@@ -28,6 +29,7 @@ pub use mat4::{
 };
 pub use mirror::{mirror_plane, MirrorPlane};
 pub use pieces::{components, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT};
+pub use section::section_centre;
 pub use union_find::UnionFind;
 pub use winding::WindingNumber;
 

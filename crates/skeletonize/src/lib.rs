@@ -537,7 +537,7 @@ fn skeleton_of(
         let radius: Vec<Real> = orig.iter().zip(cpos.iter()).map(|(&p, &q)| dist(p, q)).collect();
         let named = naming::name_skeleton(
             joints,
-            naming::BodyMesh { orig, radius: &radius, flat, norm: g.normalization },
+            naming::BodyMesh { orig, radius: &radius, flat, norm: g.normalization, tris },
             (up_axis, given),
             used.as_ref(),
             options.kind,

@@ -1456,6 +1456,8 @@ pub(crate) struct BodyMesh<'a> {
     /// The way the mesh faces when it is flat (a cut-out, every vertex in one plane).
     pub flat: Option<Vec3>,
     pub norm: Normalization,
+    /// The welded triangles (trunk joints are centred in the body's cross-sections).
+    pub tris: &'a [[u32; 3]],
 }
 
 /// Classifies `joints` (user units; regions over `mesh`) and, for a biped, quadruped or
@@ -1474,7 +1476,7 @@ pub(crate) fn name_skeleton(
     if choice == KindChoice::None || joints.len() < 3 {
         return Err(joints);
     }
-    let BodyMesh { orig, radius, flat, norm } = mesh;
+    let BodyMesh { orig, radius, flat, norm, tris } = mesh;
     let tree = Tree::new(&joints, orig, radius, flat, norm);
     // The classifiers walk paths between pairs of leaves: a tree far larger than any body's
     // (a triangle soup's thousands of joints) is not a body, and is not searched.
@@ -1598,7 +1600,7 @@ pub(crate) fn name_skeleton(
             return Ok(unnamed(joints, BodyKind::Other, 0.0, up.0));
         }
     };
-    let mut named = apply(tree, body, norm, scheme, plane);
+    let mut named = apply(tree, body, norm, scheme, plane, tris);
     named.report.split = fused;
     Ok(named)
 }
@@ -1828,6 +1830,7 @@ fn apply(
     norm: Normalization,
     scheme: Scheme,
     plane: Option<&MirrorPlane>,
+    tris: &[[u32; 3]],
 ) -> Named {
     let old_n = tree.len();
     let (mut merged, mut added) = (0u64, 0u64);
@@ -2007,6 +2010,7 @@ fn apply(
         }
     }
     tree.role[hips] = Some(Role::Hips);
+    centre_trunk(&mut tree, hips, body.head.unwrap_or(chest), tris, plane);
     let report = BodyReport {
         kind: body.kind,
         confidence: body.confidence,
@@ -2018,6 +2022,37 @@ fn apply(
         split: 0,
     };
     finish(tree, old_n, hips, norm, scheme, report)
+}
+
+/// Moves the spine and neck joints on the path from `hips` to `end` to the middle of the
+/// body's cross-section normal to the trunk there ([`rig_geom::section_centre`]), on the
+/// mirror plane if they were on it. A joint sits at its region's vertex centroid, which
+/// leans to the side the region covers: the elephant's `Spine1` region is mostly its back,
+/// and the joint stood 9 units (5 % of the diagonal) behind the artist's spine line. A
+/// joint whose section has no closed loop around it (an open or holed surface) stays.
+fn centre_trunk(
+    tree: &mut Tree,
+    hips: usize,
+    end: usize,
+    tris: &[[u32; 3]],
+    plane: Option<&MirrorPlane>,
+) {
+    let path = tree.path(hips, end);
+    let pos: Vec<Vec3> = path.iter().map(|&k| tree.pos[k]).collect();
+    for i in 1..path.len().saturating_sub(1) {
+        let k = path[i];
+        if !matches!(tree.role[k], Some(Role::Spine(_))) {
+            continue;
+        }
+        let Some(along) = unit(sub(pos[i + 1], pos[i - 1])) else { continue };
+        let Some(mut c) = rig_geom::section_centre(tree.orig, tris, pos[i], along) else {
+            continue;
+        };
+        if let Some(p) = plane.filter(|p| p.side(pos[i]).abs() < crate::symmetry::CENTRAL) {
+            c = p.project(c);
+        }
+        tree.pos[k] = c;
+    }
 }
 
 /// Numbers the named tree breadth first from `root` and pairs its left and right joints.
@@ -2142,8 +2177,13 @@ mod tests {
         let orig: Vec<Vec3> = joints.iter().map(|j| j.position).collect();
         let start = std::time::Instant::now();
         let radius = vec![0.0; orig.len()];
-        let mesh =
-            BodyMesh { orig: &orig, radius: &radius, flat: None, norm: Normalization::IDENTITY };
+        let mesh = BodyMesh {
+            orig: &orig,
+            radius: &radius,
+            flat: None,
+            norm: Normalization::IDENTITY,
+            tris: &[],
+        };
         let named = name_skeleton(joints, mesh, (1, true), None, KindChoice::Auto, Scheme::Mixamo)
             .ok()
             .unwrap();

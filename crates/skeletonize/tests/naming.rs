@@ -348,18 +348,25 @@ fn hands_and_other_bodies_are_told_apart() {
     }
 }
 
+/// The default skeleton of a data mesh that must be a biped, and its body report; `None`
+/// when the data is missing and not required.
+fn biped(name: &str) -> Option<(Skeleton, rig_ir::BodyReport)> {
+    let Some(path) = data_mesh(name) else {
+        assert!(std::env::var_os("MESHRIG_REQUIRE_DATA").is_none(), "{name} is missing");
+        return None;
+    };
+    let s = skeleton_of(&path, &Options::default());
+    let body = s.report.body.clone().unwrap();
+    assert_eq!(body.kind, BodyKind::Biped, "{name}: {body:?}");
+    Some((s, body))
+}
+
 /// A head that ears, a trunk or a beak branch off still ends at its crown: the elephant's
 /// and the penguin's `HeadTop_End` hangs from `Head`, above it, beside the other branches.
 #[test]
 fn a_head_with_ears_or_a_beak_still_ends_at_the_crown() {
     for name in ["elephant.obj", "penguin.obj"] {
-        let Some(path) = data_mesh(name) else {
-            assert!(std::env::var_os("MESHRIG_REQUIRE_DATA").is_none(), "{name} is missing");
-            continue;
-        };
-        let s = skeleton_of(&path, &Options::default());
-        let body = s.report.body.clone().unwrap();
-        assert_eq!(body.kind, BodyKind::Biped, "{name}: {body:?}");
+        let Some((s, body)) = biped(name) else { continue };
         let (head, end) = (index(&s, "Head"), index(&s, "HeadTop_End"));
         assert_eq!(s.joints[end].parent, Some(head as u32), "{name}");
         let branches = s.joints.iter().filter(|j| j.parent == Some(head as u32)).count();
@@ -494,4 +501,68 @@ fn unity_and_blender_spellings() {
     let none = with(Scheme::Mixamo, KindChoice::None);
     assert_eq!(none.joints[0].name, "root");
     assert!(none.report.body.is_none());
+}
+
+/// The nearest hit of the ray from `o` along `d` on the triangles (brute force).
+fn ray_hit(v: &[Vec3], tris: &[[u32; 3]], o: Vec3, d: Vec3) -> Option<Real> {
+    let mut best: Option<Real> = None;
+    for t in tris {
+        let [a, b, c] = t.map(|i| v[i as usize]);
+        let (e1, e2) = (sub(b, a), sub(c, a));
+        let p = cross(d, e2);
+        let det = dot(e1, p);
+        if det.abs() < 1e-15 {
+            continue;
+        }
+        let s = sub(o, a);
+        let u = dot(s, p) / det;
+        let q = cross(s, e1);
+        let w = dot(d, q) / det;
+        if u < 0.0 || w < 0.0 || u + w > 1.0 {
+            continue;
+        }
+        let t = dot(e2, q) / det;
+        if t > 0.0 && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    }
+    best
+}
+
+/// Spine joints stand in the middle of the trunk, front to back: a joint at its region's
+/// vertex centroid leaned to the side the region covers (the elephant's `Spine1` region is
+/// mostly its back: the joint stood at a fifth of the trunk's depth from the back).
+/// Measured, the lean |front − back| / (front + back) of the surface along the body's facing:
+/// before the joints were centred in the trunk's cross-sections, elephant `Spine1` 0.44,
+/// smplx `Spine2` 0.50 and smpl_man `Spine2` 0.63 (the chest joint at the back or the
+/// breast); after, at most 0.21 (smpl_man's chest section holds the T-posed arms) and
+/// 0.14 elsewhere.
+#[test]
+fn spine_joints_stand_in_the_middle_of_the_trunk() {
+    for name in [
+        "elephant.obj",
+        "smplx_neutral.obj",
+        "smpl_man.obj",
+        "test_animation.off",
+        "decimated_knight.off",
+        "penguin.obj",
+    ] {
+        let Some((s, body)) = biped(name) else { continue };
+        let g = &s.contracted.graph;
+        let (v, tris) = (&g.welded.positions, &g.welded.triangles);
+        let mut worst: Real = 0.0;
+        for spine in ["Spine", "Spine1", "Spine2"] {
+            let p = g.normalization.to_normalized(at(&s, spine));
+            let f = body.forward;
+            let back = [-f[0], -f[1], -f[2]];
+            let (Some(front), Some(behind)) = (ray_hit(v, tris, p, f), ray_hit(v, tris, p, back))
+            else {
+                panic!("{name}: {spine} is not inside the trunk");
+            };
+            let lean = (front - behind).abs() / (front + behind);
+            eprintln!("{name}: {spine} front {front:.4} back {behind:.4} lean {lean:.3}");
+            worst = worst.max(lean);
+        }
+        assert!(worst <= 0.25, "{name}: a spine joint leans {worst:.3} to the front or back");
+    }
 }

@@ -1988,6 +1988,44 @@ fn apply(
                     neck.pop();
                 }
             }
+            // Where the ears or horns branch off before the path's end (a muzzle or one
+            // of the horns beyond), that joint is the head.
+            if let Some(h) = head_junction(&tree, chest, &neck) {
+                let beyond = neck.split_off(h + 1);
+                if h == 0 {
+                    // No joint between the chest and the head: the neck is split in.
+                    let (named, m, a) = apply_chain(
+                        &mut tree,
+                        chest,
+                        &neck,
+                        &[Role::Neck(0), Role::Head],
+                        &[0.5, 1.0],
+                    );
+                    merged += m;
+                    added += a;
+                    neck = named;
+                }
+                // The head's end is the muzzle: of the chains off the head that end in a
+                // leaf on the mirror plane, the one reaching farthest (ears and horns come in
+                // pairs off the plane); without a plane, the way the path went on.
+                let head = neck[neck.len() - 1];
+                let from = if neck.len() >= 2 { neck[neck.len() - 2] } else { chest };
+                let end = match plane {
+                    None => beyond.last().copied(),
+                    Some(p) => tree.adj[head]
+                        .iter()
+                        .filter(|&&c| c != from)
+                        .filter_map(|&c| chain_end(&tree, head, c))
+                        .filter(|&e| p.side(tree.pos[e]).abs() < crate::symmetry::CENTRAL)
+                        .max_by(|&a, &b| {
+                            let d = |e: usize| dist(tree.pos[e], tree.pos[head]);
+                            d(a).total_cmp(&d(b)).then(b.cmp(&a))
+                        }),
+                };
+                if let Some(e) = end {
+                    tree.role[e] = Some(Role::HeadEnd);
+                }
+            }
             let l = neck.len();
             let end_is_leaf = tree.adj[neck[l - 1]].len() <= 1;
             for (k, &j) in neck.iter().enumerate() {
@@ -2022,6 +2060,50 @@ fn apply(
         split: 0,
     };
     finish(tree, old_n, hips, norm, scheme, report)
+}
+
+/// On a quadruped's path from the chest to its head's end (`neck`, the chest left out), the
+/// joint that the ears or horns branch off, when the path goes on past it to a muzzle or one
+/// of the horns: the last joint with a branch of its own that lies at least 0.4 of the
+/// path's length from the chest and is at least as thick as every joint after it. Its
+/// index in `neck`. (koala_100k's head region, 4,350 vertices with both ears, was `Neck1`
+/// and its nose `Head`; wuson's head, 770 vertices, was `Neck` and a horn `Head`.)
+fn head_junction(tree: &Tree, chest: usize, neck: &[usize]) -> Option<usize> {
+    let l = neck.len();
+    if l < 2 {
+        return None;
+    }
+    let mut along = Vec::with_capacity(l);
+    let mut run = 0.0;
+    let mut prev = chest;
+    for &j in neck {
+        run += dist(tree.pos[prev], tree.pos[j]);
+        along.push(run);
+        prev = j;
+    }
+    (0..l - 1).rev().find(|&i| {
+        let j = neck[i];
+        let t = tree.thickness(j);
+        tree.adj[j].len() > 2
+            && along[i] >= 0.4 * run
+            && neck[i + 1..].iter().all(|&k| tree.thickness(k) <= t)
+    })
+}
+
+/// The leaf that the branch from `from` through `first` ends in, if it is a chain (no
+/// further branching).
+fn chain_end(tree: &Tree, from: usize, first: usize) -> Option<usize> {
+    let (mut prev, mut at) = (from, first);
+    loop {
+        match tree.adj[at].len() {
+            1 => return Some(at),
+            2 => {
+                let next = *tree.adj[at].iter().find(|&&k| k != prev)?;
+                (prev, at) = (at, next);
+            }
+            _ => return None,
+        }
+    }
 }
 
 /// Moves the spine and neck joints on the path from `hips` to `end` to the middle of the

@@ -566,3 +566,56 @@ fn spine_joints_stand_in_the_middle_of_the_trunk() {
         assert!(worst <= 0.25, "{name}: a spine joint leans {worst:.3} to the front or back");
     }
 }
+
+/// A quadruped's `Head` is where its ears or horns branch off, not an ear, a horn or the
+/// muzzle beyond: its region holds more of the mesh than any joint below it, a `Neck`
+/// comes between it and the chest, the branches off it in mirror pairs keep generic names,
+/// and a `HeadTop_End`, if any, is on the mirror plane. (Before, koala_100k's `Head` was on
+/// its left cheek and `HeadTop_End` on its left ear; wuson's `Head` was a horn.)
+#[test]
+fn a_quadrupeds_head_is_where_its_ears_or_horns_branch_off() {
+    for name in ["koala_100k.obj", "wuson.obj"] {
+        let Some(path) = data_mesh(name) else {
+            assert!(std::env::var_os("MESHRIG_REQUIRE_DATA").is_none(), "{name} is missing");
+            continue;
+        };
+        let s = skeleton_of(&path, &Options::default());
+        let body = s.report.body.clone().unwrap();
+        assert_eq!(body.kind, BodyKind::Quadruped, "{name}: {body:?}");
+        let head = index(&s, "Head");
+        let below: Vec<usize> = (0..s.joints.len())
+            .filter(|&k| {
+                let mut p = s.joints[k].parent;
+                while let Some(q) = p {
+                    if q as usize == head {
+                        return true;
+                    }
+                    p = s.joints[q as usize].parent;
+                }
+                false
+            })
+            .collect();
+        let size = |k: usize| s.joints[k].vertices.len();
+        for &k in &below {
+            assert!(size(head) > size(k), "{name}: {} is larger than Head", s.joints[k].name);
+        }
+        let neck = s.joints[head].parent.unwrap() as usize;
+        assert!(s.joints[neck].name.starts_with("Neck"), "{name}: {:?}", names(&s));
+        let mirror = s.report.mirror.unwrap();
+        let side = |k: usize| {
+            let p = sub(s.joints[k].position, mirror.point);
+            dot(p, mirror.normal) * s.contracted.graph.normalization.scale
+        };
+        let pairs = s.report.mirror_pairs.iter().filter(|[a, b]| {
+            [a, b].iter().all(|&&k| s.joints[k as usize].parent == Some(head as u32))
+        });
+        assert!(pairs.count() >= 1, "{name}: no mirrored branches off the head: {:?}", names(&s));
+        for &k in &below {
+            let n = &s.joints[k].name;
+            assert!(n == "HeadTop_End" || n.starts_with("joint_"), "{name}: {n} below Head");
+            if n == "HeadTop_End" {
+                assert!(side(k).abs() < 0.02, "{name}: HeadTop_End {} off the plane", side(k));
+            }
+        }
+    }
+}

@@ -341,6 +341,9 @@ pub struct SkeletonReport {
     /// their own, and the curve nodes that stood for them.
     pub small_pieces: Vec<SmallPiece>,
     pub pieces_absorbed: u64,
+    /// Generic end joints of a watertight proxy's skeleton that held almost none of the
+    /// user's vertices (fewer than 3), merged into their parents.
+    pub empty_ends_merged: u64,
     /// The mesh's best mirror plane (whether or not it was close enough to be used).
     pub mirror: Option<MirrorReport>,
     /// Joint pairs `[a, b]` that are mirror images of each other (`a` named `…_L` or `…_R`

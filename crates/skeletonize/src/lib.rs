@@ -222,7 +222,84 @@ pub fn run_with_progress(
     for (v, &j) in joint_of_vertex.iter().enumerate() {
         joints[j as usize].vertices.push(v as u32);
     }
-    Ok(Skeleton { contracted, joints, joint_of_vertex, report: on_proxy.report })
+    let mut report = on_proxy.report;
+    let (joints, joint_of_vertex) = drop_empty_ends(joints, joint_of_vertex, &mut report);
+    Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+/// A generic end joint holding fewer of the user's vertices than this drives next to
+/// nothing.
+const MIN_END_VERTICES: usize = 3;
+
+/// Merges generic-named end joints (and the chains they leave bare) that hold fewer than
+/// [`MIN_END_VERTICES`] of the user's vertices into their parents. On a watertight proxy
+/// a joint's region is a part of the proxy's surface; where the user's mesh is coarse
+/// (wuson: 2,110 vertices against its proxy's 11,800) a spur's region can hold none of
+/// them — four spokes from wuson's hips and a chain under its belly held 0 or 1 each.
+/// Named joints stay, with or without vertices (retargeting needs them). Joints keep their
+/// order (a parent before its children); mirror pairs with a dropped joint go.
+fn drop_empty_ends(
+    mut joints: Vec<Joint>,
+    mut joint_of_vertex: Vec<u32>,
+    report: &mut SkeletonReport,
+) -> (Vec<Joint>, Vec<u32>) {
+    let n = joints.len();
+    let mut children = vec![0usize; n];
+    for j in &joints {
+        if let Some(p) = j.parent {
+            children[p as usize] += 1;
+        }
+    }
+    let mut gone = vec![false; n];
+    // Children come after their parents: one pass from the end merges whole bare chains.
+    for k in (1..n).rev() {
+        let generic = joints[k].name.starts_with("joint_");
+        let Some(p) = joints[k].parent.map(|p| p as usize) else { continue };
+        if !generic || children[k] > 0 || joints[k].vertices.len() >= MIN_END_VERTICES {
+            continue;
+        }
+        gone[k] = true;
+        children[p] -= 1;
+        let vs = std::mem::take(&mut joints[k].vertices);
+        joints[p].vertices.extend(vs);
+    }
+    if !gone.contains(&true) {
+        return (joints, joint_of_vertex);
+    }
+    let mut new_index = vec![u32::MAX; n];
+    let mut kept = 0u32;
+    for k in 0..n {
+        if !gone[k] {
+            new_index[k] = kept;
+            kept += 1;
+        }
+    }
+    // A dropped joint's vertices belong to its nearest kept ancestor.
+    let mut owner: Vec<u32> = (0..n as u32).collect();
+    for k in 0..n {
+        if gone[k] {
+            owner[k] = owner[joints[k].parent.unwrap() as usize];
+        }
+    }
+    for j in &mut joint_of_vertex {
+        *j = new_index[owner[*j as usize] as usize];
+    }
+    report.empty_ends_merged = gone.iter().filter(|&&g| g).count() as u64;
+    report.mirror_pairs.retain(|pair| pair.iter().all(|&k| !gone[k as usize]));
+    for pair in &mut report.mirror_pairs {
+        *pair = pair.map(|k| new_index[k as usize]);
+    }
+    let joints = joints
+        .into_iter()
+        .zip(&gone)
+        .filter(|(_, &g)| !g)
+        .map(|(mut j, _)| {
+            j.parent = j.parent.map(|p| new_index[p as usize]);
+            j.vertices.sort_unstable();
+            j
+        })
+        .collect();
+    (joints, joint_of_vertex)
 }
 
 /// `flat`: the way the user's mesh faces when it is a flat cut-out ([`facing`]).
@@ -598,6 +675,7 @@ fn skeleton_of(
             })
             .collect(),
         pieces_absorbed: absorbed,
+        empty_ends_merged: 0,
         mirror: plane.map(|p| rig_ir::MirrorReport {
             point: g.normalization.to_user(p.point),
             normal: p.normal,

@@ -243,7 +243,8 @@ fn hands_keep_five_fingers_through_the_proxy() {
 }
 
 /// wuson's 51 parts (tuft strands, horns, a separate belly piece) become one solid: a
-/// quadruped with four named legs, one tree, every joint inside the proxy. The flat
+/// quadruped with four named legs, one tree, every joint inside the proxy, every generic
+/// end joint standing for some of the user's vertices. The flat
 /// alligator cut-out is inflated into a pillow: both its legs get a chain of their own
 /// (before: no legs), reaching the bottom fifth of its height. simpleskin's flat strip has
 /// a convex outline and is contracted as it is.
@@ -258,6 +259,26 @@ fn wuson_is_one_animal_and_the_alligator_gets_its_legs() {
     }
     assert!(s.report.loops_cut.is_empty());
     assert_eq!(joints_outside_proxy(&s), 0);
+    // No generic end joint stands for (almost) none of the user's vertices: the proxy's
+    // skeleton had four spokes from the hips and a chain under the belly holding 0 or 1 of
+    // wuson's 2,110 vertices; they merge into their parents, and the regions, the vertices'
+    // joints and the mirror pairs stay consistent.
+    let children = rig_ir::children_of(&s.joints);
+    for (k, j) in s.joints.iter().enumerate() {
+        if children[k].is_empty() && j.name.starts_with("joint_") {
+            assert!(j.vertices.len() >= 3, "wuson: {} holds {} vertices", j.name, j.vertices.len());
+        }
+    }
+    assert!(s.report.empty_ends_merged >= 4, "{}", s.report.empty_ends_merged);
+    for (v, &j) in s.joint_of_vertex.iter().enumerate() {
+        assert!(s.joints[j as usize].vertices.binary_search(&(v as u32)).is_ok(), "vertex {v}");
+    }
+    let unsided =
+        |n: &str| n.replace("Left", "").replace("Right", "").replace("_L", "").replace("_R", "");
+    for &[a, b] in &s.report.mirror_pairs {
+        let (a, b) = (&s.joints[a as usize].name, &s.joints[b as usize].name);
+        assert!(a != b && unsided(a) == unsided(b), "mirror pair {a}, {b}");
+    }
 
     let bbox = rig_geom::Aabb::of_points(&a.positions);
     let s = skeleton(a, contract::ProxyMode::Auto);

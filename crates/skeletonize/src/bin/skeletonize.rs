@@ -212,6 +212,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
             r.pieces_absorbed
         ));
     }
+    if r.empty_ends_merged > 0 {
+        log.info(format_args!(
+            "{} end joints of the watertight proxy's skeleton held fewer than 3 of the mesh's vertices: merged into their parents",
+            r.empty_ends_merged
+        ));
+    }
     if let Some(b) = &r.body {
         let axis = |v: [f64; 3]| format!("({:.2}, {:.2}, {:.2})", v[0], v[1], v[2]);
         log.info(format_args!(

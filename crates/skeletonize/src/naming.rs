@@ -1990,21 +1990,19 @@ fn apply(
             }
             // Where the ears or horns branch off before the path's end (a muzzle or one
             // of the horns beyond), that joint is the head.
-            if let Some(h) = head_junction(&tree, chest, &neck) {
-                let beyond = neck.split_off(h + 1);
-                if h == 0 {
-                    // No joint between the chest and the head: the neck is split in.
-                    let (named, m, a) = apply_chain(
-                        &mut tree,
-                        chest,
-                        &neck,
-                        &[Role::Neck(0), Role::Head],
-                        &[0.5, 1.0],
-                    );
-                    merged += m;
-                    added += a;
+            let junction = head_junction(&tree, chest, &neck);
+            let beyond = junction.map(|h| neck.split_off(h + 1));
+            if neck.len() == 1 {
+                // No joint between the chest and the head: the neck is split in.
+                let (named, m, a) =
+                    apply_chain(&mut tree, chest, &neck, &[Role::Neck(0), Role::Head], &[0.5, 1.0]);
+                merged += m;
+                added += a;
+                if !named.is_empty() {
                     neck = named;
                 }
+            }
+            if let Some(beyond) = beyond {
                 // The head's end is the muzzle: of the chains off the head that end in a
                 // leaf on the mirror plane, the one reaching farthest (ears and horns come in
                 // pairs off the plane); without a plane, the way the path went on.

@@ -29,7 +29,7 @@ pub use mat4::{
 };
 pub use mirror::{mirror_plane, MirrorPlane};
 pub use pieces::{components, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT};
-pub use section::section_centre;
+pub use section::{section, Section};
 pub use union_find::UnionFind;
 pub use winding::WindingNumber;
 

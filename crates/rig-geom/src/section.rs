@@ -1,4 +1,5 @@
-//! Plane sections of a triangle mesh: where a trunk's middle is.
+//! Plane sections of a triangle mesh: where a trunk's middle is, where a hand narrows to
+//! its wrist.
 //!
 //! A plane cuts a closed mesh in closed loops (polygons). The loop around a point is found
 //! by walking from triangle to triangle over the edges the plane crosses; its area
@@ -7,17 +8,24 @@
 
 use crate::{cross, dot, norm, scale, sub, FastMap, Real, Vec3};
 
-/// The centre of the section through `point` normal to `normal`: the area centroid of the
+/// A closed loop of a plane's cut through a mesh: its area centroid and its area.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Section {
+    pub centre: Vec3,
+    pub area: Real,
+}
+
+/// The section through `point` normal to `normal`: the area centroid and area of the
 /// smallest closed loop of the cut that encloses `point` (loops inside it — teeth, eyes —
 /// are not subtracted). `None` when no closed loop encloses the point (it is outside, or
 /// the loop around it runs over a boundary or a non-manifold edge), when that loop has no
 /// area, or when its centroid falls outside it (a crescent).
-pub fn section_centre(
+pub fn section(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     point: Vec3,
     normal: Vec3,
-) -> Option<Vec3> {
+) -> Option<Section> {
     let len = norm(normal);
     if !(len > 0.0) || !len.is_finite() {
         return None;
@@ -103,8 +111,8 @@ pub fn section_centre(
             best = Some((area, c));
         }
     }
-    let (_, c) = best?;
-    Some(crate::add(point, crate::add(scale(u, c[0]), scale(w, c[1]))))
+    let (area, c) = best?;
+    Some(Section { centre: crate::add(point, crate::add(scale(u, c[0]), scale(w, c[1]))), area })
 }
 
 /// A unit vector normal to `n` (unit).
@@ -153,6 +161,10 @@ fn area_centroid(ring: &[[Real; 2]]) -> Option<(Real, [Real; 2])> {
 mod tests {
     use super::*;
 
+    fn section_centre(v: &[Vec3], t: &[[u32; 3]], p: Vec3, n: Vec3) -> Option<Vec3> {
+        section(v, t, p, n).map(|s| s.centre)
+    }
+
     /// A closed box `[0, sx] × [0, sy] × [0, sz]`, split in `k` slabs along x so that a
     /// plane normal to x crosses many triangles.
     fn slab_box(k: usize, size: Vec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
@@ -187,6 +199,8 @@ mod tests {
         let c = section_centre(&v, &t, [1.3, 0.2, 0.9], [1.0, 0.0, 0.0]).unwrap();
         assert!((c[0] - 1.3).abs() < 1e-12 && (c[1] - 1.0).abs() < 1e-9, "{c:?}");
         assert!((c[2] - 0.5).abs() < 1e-9, "{c:?}");
+        let area = section(&v, &t, [1.3, 0.2, 0.9], [1.0, 0.0, 0.0]).unwrap().area;
+        assert!((area - 2.0).abs() < 1e-9, "{area}");
         // A slanted plane: still the middle of the box's cross-section.
         let c = section_centre(&v, &t, [1.5, 1.7, 0.1], [1.0, 0.0, 0.2]).unwrap();
         assert!((c[1] - 1.0).abs() < 1e-9, "{c:?}");

@@ -1591,7 +1591,7 @@ pub(crate) fn name_skeleton(
         None => {
             if let Some(hand) = classify_hand(&tree).filter(|h| h.fit >= MIN_CONFIDENCE) {
                 let fit = hand.fit;
-                return Ok(match apply_hand(tree, hand, norm, scheme, up.0) {
+                return Ok(match apply_hand(tree, hand, norm, scheme, up.0, tris) {
                     Some(named) => named,
                     None => unnamed(joints, BodyKind::Hand, fit, up.0),
                 });
@@ -1656,6 +1656,7 @@ fn apply_hand(
     norm: Normalization,
     scheme: Scheme,
     up: usize,
+    tris: &[[u32; 3]],
 ) -> Option<Named> {
     let old_n = tree.len();
     let palm = hand.palm;
@@ -1753,25 +1754,31 @@ fn apply_hand(
     // The wrist.
     let root = match arm {
         Some(end) => end,
-        None => {
-            // The palm's part behind the joint is a tube from the joint to the wrist's end:
-            // its vertices' mean depth is half the way there (also where the end is cut at
-            // a slant). The joint moves back along the fingers' direction (it is centred).
-            let behind: Vec<Vec3> = tree.vertices[palm]
-                .iter()
-                .map(|&v| sub(tree.orig[v as usize], base))
-                .filter(|&d| dot(d, along) < 0.0)
-                .collect();
-            if behind.len() >= 3 {
-                let c = scale(
-                    behind.iter().fold([0.0; 3], |m, &d| add(m, d)),
-                    1.0 / behind.len() as Real,
-                );
-                let depth = 2.0 * dot(c, along);
-                tree.pos[palm] = add(base, scale(along, depth));
+        None => match wrist_section(tree.orig, tris, base, along) {
+            Some(w) => {
+                tree.pos[palm] = w;
+                palm
             }
-            palm
-        }
+            None => {
+                // The palm's part behind the joint is a tube from the joint to the wrist's end:
+                // its vertices' mean depth is half the way there (also where the end is cut at
+                // a slant). The joint moves back along the fingers' direction (it is centred).
+                let behind: Vec<Vec3> = tree.vertices[palm]
+                    .iter()
+                    .map(|&v| sub(tree.orig[v as usize], base))
+                    .filter(|&d| dot(d, along) < 0.0)
+                    .collect();
+                if behind.len() >= 3 {
+                    let c = scale(
+                        behind.iter().fold([0.0; 3], |m, &d| add(m, d)),
+                        1.0 / behind.len() as Real,
+                    );
+                    let depth = 2.0 * dot(c, along);
+                    tree.pos[palm] = add(base, scale(along, depth));
+                }
+                palm
+            }
+        },
     };
     tree.role[palm] = Some(Role::Hand(side));
     let digits = std::iter::once(thumb).chain(others.iter().copied());
@@ -2088,6 +2095,32 @@ fn head_junction(tree: &Tree, chest: usize, neck: &[usize]) -> Option<usize> {
     })
 }
 
+/// Steps of the walk from the palm to the wrist (normalised: a fraction of the diagonal).
+const WRIST_STEP: Real = 0.01;
+
+/// Where a lone hand's wrist is: walking back from the palm joint `from` against the
+/// fingers' direction `along` in steps of [`WRIST_STEP`], each step from the last cross-
+/// section's centre ([`rig_geom::section`], normal to `along`), the hand's section
+/// narrows from the palm to the wrist and stops narrowing there: the first section, once
+/// the area has fallen below 0.9 × the largest so far, less than 1.5 % smaller than the
+/// one before. Its centre — inside the hand, short of where the mesh is cut off (the
+/// WebXR hand's artist put the wrist in the middle of the tube between its palm and its
+/// cut, 0.01 m before the cut). `None` when the sections end first (a cut, a hole).
+fn wrist_section(orig: &[Vec3], tris: &[[u32; 3]], from: Vec3, along: Vec3) -> Option<Vec3> {
+    let back = scale(along, -WRIST_STEP);
+    let (mut at, mut prev, mut most) = (from, None::<Real>, 0.0);
+    for _ in 0..(1.0 / WRIST_STEP) as usize {
+        let s = rig_geom::section(orig, tris, add(at, back), along)?;
+        if prev.is_some_and(|a| s.area < 0.9 * most && s.area > (1.0 - 0.015) * a) {
+            return Some(s.centre);
+        }
+        most = Real::max(most, s.area);
+        prev = Some(s.area);
+        at = s.centre;
+    }
+    None
+}
+
 /// The leaf that the branch from `from` through `first` ends in, if it is a chain (no
 /// further branching).
 fn chain_end(tree: &Tree, from: usize, first: usize) -> Option<usize> {
@@ -2105,7 +2138,7 @@ fn chain_end(tree: &Tree, from: usize, first: usize) -> Option<usize> {
 }
 
 /// Moves the spine and neck joints on the path from `hips` to `end` to the middle of the
-/// body's cross-section normal to the trunk there ([`rig_geom::section_centre`]), on the
+/// body's cross-section normal to the trunk there ([`rig_geom::section`]), on the
 /// mirror plane if they were on it. A joint sits at its region's vertex centroid, which
 /// leans to the side the region covers: the elephant's `Spine1` region is mostly its back,
 /// and the joint stood 9 units (5 % of the diagonal) behind the artist's spine line. A
@@ -2125,7 +2158,8 @@ fn centre_trunk(
             continue;
         }
         let Some(along) = unit(sub(pos[i + 1], pos[i - 1])) else { continue };
-        let Some(mut c) = rig_geom::section_centre(tree.orig, tris, pos[i], along) else {
+        let Some(mut c) = rig_geom::section(tree.orig, tris, pos[i], along).map(|s| s.centre)
+        else {
             continue;
         };
         if let Some(p) = plane.filter(|p| p.side(pos[i]).abs() < crate::symmetry::CENTRAL) {

@@ -402,8 +402,8 @@ fn finger_chains(s: &Skeleton, side: &str) -> Vec<Vec<usize>> {
 
 /// A hand on its own is rooted at its wrist, each finger a metacarpal and four joints,
 /// the thumb four. The WebXR left hand is named a left hand and mirrored a right one (the
-/// palm faces where the thumb stands out of the fingers' fan), and each named digit's
-/// tip is nearest the artist's tip of that digit.
+/// palm faces where the thumb stands out of the fingers' fan), each named digit's tip is
+/// nearest the artist's tip of that digit, and the wrist is near the artist's wrist.
 #[test]
 fn a_hand_alone_is_rooted_at_the_wrist_with_named_fingers() {
     let Some(data) = test_data::shared_data() else { return };
@@ -412,14 +412,14 @@ fn a_hand_alone_is_rooted_at_the_wrist_with_named_fingers() {
         &std::fs::read_to_string(dir.join("webxr_hand_left_gt.json")).unwrap(),
     )
     .unwrap();
-    let gt_tip = |digit: &str| -> Vec3 {
-        let name = match digit {
-            "Thumb" => "thumb-tip".to_string(),
-            d => format!("{}-finger-tip", d.to_lowercase()),
-        };
-        let j = gt["joints"].as_array().unwrap().iter().find(|j| j["name"] == name.as_str());
+    let gt_joint = |name: &str| -> Vec3 {
+        let j = gt["joints"].as_array().unwrap().iter().find(|j| j["name"] == name);
         let p = j.unwrap_or_else(|| panic!("{name}"))["position"].as_array().unwrap().clone();
         [0, 1, 2].map(|i| p[i].as_f64().unwrap() as Real)
+    };
+    let gt_tip = |digit: &str| match digit {
+        "Thumb" => gt_joint("thumb-tip"),
+        d => gt_joint(&format!("{}-finger-tip", d.to_lowercase())),
     };
     let m = mesh_io::load_path(&dir.join("webxr_hand_left_bind.obj"), None).unwrap();
     let mut mirrored = m.clone();
@@ -442,6 +442,14 @@ fn a_hand_alone_is_rooted_at_the_wrist_with_named_fingers() {
                 .unwrap();
             assert_eq!(DIGITS[nearest], digit, "{side}: {:?}", names(&s));
         }
+        // The wrist where the hand stops narrowing, short of the mesh's cut: 0.011 of the
+        // diagonal from the artist's wrist (at the cut's end of the palm's region, before:
+        // 0.051).
+        let mut wrist = gt_joint("wrist");
+        wrist[0] *= flip;
+        let off =
+            rig_geom::dist(s.joints[0].position, wrist) * s.contracted.graph.normalization.scale;
+        assert!(off <= 0.025, "{side}: the wrist {off:.4} of the diagonal from the artist's");
     }
     // The bundled low-poly hand: the same chains (its side is not asserted: its thumb
     // hardly stands out of the fan).

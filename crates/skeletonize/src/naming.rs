@@ -1753,7 +1753,21 @@ fn apply_hand(
     let side = if palm_side >= 0.0 { Side::Left } else { Side::Right };
     // The wrist.
     let root = match arm {
-        Some(end) => end,
+        Some(end) => {
+            // The wrist where the hand stops narrowing towards the forearm: the palm joint
+            // moves there, taking the forearm's joints before it.
+            if let Some(w) = wrist_section(tree.orig, tris, base, along) {
+                let path = tree.path(palm, end);
+                for &j in &path[1..path.len() - 1] {
+                    if dot(sub(tree.pos[j], w), along) > 0.0 {
+                        tree.merge(j, palm);
+                        merged += 1;
+                    }
+                }
+                tree.pos[palm] = w;
+            }
+            end
+        }
         None => match wrist_section(tree.orig, tris, base, along) {
             Some(w) => {
                 tree.pos[palm] = w;

@@ -627,3 +627,35 @@ fn a_quadrupeds_head_is_where_its_ears_or_horns_branch_off() {
         }
     }
 }
+
+/// An arm that ends in a hand (rigged/arm, BBW's) is rooted at its far end, and its hand
+/// joint is at the wrist — where the hand stops narrowing towards the forearm — with the
+/// named fingers' chains from it: 0.030 of the diagonal from its artist's wrist (before,
+/// the joint stayed in the palm, 0.090 away).
+#[test]
+fn an_arm_ending_in_a_hand_has_its_hand_joint_at_the_wrist() {
+    let Some(data) = test_data::shared_data() else { return };
+    let dir = data.join("rigged/arm");
+    let gt: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("arm_gt.json")).unwrap()).unwrap();
+    // The artist's chain: shoulder, upper arm, elbow, wrist, hand's end.
+    let p = gt["joints"][3]["position"].as_array().unwrap().clone();
+    let wrist: Vec3 = [0, 1, 2].map(|i| p[i].as_f64().unwrap() as Real);
+    let s = skeleton_of(&dir.join("arm_bind.obj"), &Options::default());
+    assert_eq!(s.report.body.as_ref().unwrap().kind, BodyKind::Hand);
+    let hand = (0..s.joints.len())
+        .find(|&k| s.joints[k].name.ends_with("Hand"))
+        .unwrap_or_else(|| panic!("no hand joint: {:?}", names(&s)));
+    assert_ne!(hand, 0, "the root is the arm's far end");
+    // Its named fingers hang from it (the pinky's chain reaches the palm through the
+    // others' and keeps generic names).
+    let fingers = s
+        .joints
+        .iter()
+        .filter(|j| j.parent == Some(hand as u32) && j.name.starts_with(&s.joints[hand].name))
+        .count();
+    assert!(fingers >= 4, "{fingers} named fingers off the hand: {:?}", names(&s));
+    let off =
+        rig_geom::dist(s.joints[hand].position, wrist) * s.contracted.graph.normalization.scale;
+    assert!(off <= 0.045, "the hand joint {off:.4} of the diagonal from the artist's wrist");
+}

@@ -236,8 +236,9 @@ const MIN_END_VERTICES: usize = 3;
 /// a joint's region is a part of the proxy's surface; where the user's mesh is coarse
 /// (wuson: 2,110 vertices against its proxy's 11,800) a spur's region can hold none of
 /// them — four spokes from wuson's hips and a chain under its belly held 0 or 1 each.
-/// Named joints stay, with or without vertices (retargeting needs them). Joints keep their
-/// order (a parent before its children); mirror pairs with a dropped joint go.
+/// Named joints stay, with or without vertices (retargeting needs them); a generic end's
+/// mirror image goes with it. Joints keep their order; mirror pairs with a dropped joint
+/// go.
 fn drop_empty_ends(
     mut joints: Vec<Joint>,
     mut joint_of_vertex: Vec<u32>,
@@ -263,6 +264,19 @@ fn drop_empty_ends(
         let vs = std::mem::take(&mut joints[k].vertices);
         joints[p].vertices.extend(vs);
     }
+    // A mirror image goes with its twin when it is a generic end too: the skeleton stays
+    // symmetric.
+    for &[a, b] in &report.mirror_pairs {
+        for (x, y) in [(a as usize, b as usize), (b as usize, a as usize)] {
+            let end = children[y] == 0 && joints[y].name.starts_with("joint_");
+            if let Some(p) = joints[y].parent.filter(|_| gone[x] && !gone[y] && end) {
+                gone[y] = true;
+                children[p as usize] -= 1;
+                let vs = std::mem::take(&mut joints[y].vertices);
+                joints[p as usize].vertices.extend(vs);
+            }
+        }
+    }
     if !gone.contains(&true) {
         return (joints, joint_of_vertex);
     }
@@ -274,15 +288,15 @@ fn drop_empty_ends(
             kept += 1;
         }
     }
-    // A dropped joint's vertices belong to its nearest kept ancestor.
-    let mut owner: Vec<u32> = (0..n as u32).collect();
-    for k in 0..n {
-        if gone[k] {
-            owner[k] = owner[joints[k].parent.unwrap() as usize];
+    // A dropped joint's vertices belong to its nearest kept ancestor (the root stays).
+    let owner = |mut k: usize| {
+        while gone[k] {
+            k = joints[k].parent.map_or(0, |p| p as usize);
         }
-    }
+        k
+    };
     for j in &mut joint_of_vertex {
-        *j = new_index[owner[*j as usize] as usize];
+        *j = new_index[owner(*j as usize)];
     }
     report.empty_ends_merged = gone.iter().filter(|&&g| g).count() as u64;
     report.mirror_pairs.retain(|pair| pair.iter().all(|&k| !gone[k as usize]));

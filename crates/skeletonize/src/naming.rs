@@ -1757,12 +1757,15 @@ fn apply_hand(
             // The wrist where the hand stops narrowing towards the forearm: the palm joint
             // moves there, taking the forearm's joints before it.
             if let Some(w) = wrist_section(tree.orig, tris, base, along) {
+                // From the palm along the forearm, while in front of the wrist (each one a
+                // neighbour of the palm joint when it is merged).
                 let path = tree.path(palm, end);
-                for &j in &path[1..path.len() - 1] {
-                    if dot(sub(tree.pos[j], w), along) > 0.0 {
-                        tree.merge(j, palm);
-                        merged += 1;
+                for &j in path.iter().skip(1).take(path.len().saturating_sub(2)) {
+                    if dot(sub(tree.pos[j], w), along) <= 0.0 {
+                        break;
                     }
+                    tree.merge(j, palm);
+                    merged += 1;
                 }
                 tree.pos[palm] = w;
             }
@@ -1999,8 +2002,8 @@ fn apply(
         for (k, &j) in spine.iter().enumerate() {
             tree.role[j] = Some(Role::Spine(k as u8));
         }
-        if let Some(head) = body.head {
-            let mut neck: Vec<usize> = tree.path(chest, head)[1..].to_vec();
+        if let Some(head) = body.head.filter(|&h| h != chest) {
+            let mut neck: Vec<usize> = tree.path(chest, head).into_iter().skip(1).collect();
             // Where the head's end has sibling leaves (ears), the head is their parent.
             if neck.len() >= 2 {
                 let p = neck[neck.len() - 2];
@@ -2151,9 +2154,10 @@ fn chain_end(tree: &Tree, from: usize, first: usize) -> Option<usize> {
     }
 }
 
-/// Moves the spine and neck joints on the path from `hips` to `end` to the middle of the
-/// body's cross-section normal to the trunk there ([`rig_geom::section`]), on the
-/// mirror plane if they were on it. A joint sits at its region's vertex centroid, which
+/// Moves the spine joints on the path from `hips` to `end` to the middle of the body's
+/// cross-section normal to the trunk there ([`rig_geom::section`]), on the mirror plane
+/// if they were on it (not the neck: a neck's cut often runs through the ears or the jaw,
+/// the elephant's moved 8 units back into its ears). A joint sits at its region's vertex centroid, which
 /// leans to the side the region covers: the elephant's `Spine1` region is mostly its back,
 /// and the joint stood 9 units (5 % of the diagonal) behind the artist's spine line. A
 /// joint whose section has no closed loop around it (an open or holed surface) stays.

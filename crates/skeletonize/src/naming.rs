@@ -2026,14 +2026,14 @@ fn apply(
                     neck = named;
                 }
             }
-            if let Some(beyond) = beyond {
+            let head = neck[neck.len() - 1];
+            let from = if neck.len() >= 2 { neck[neck.len() - 2] } else { chest };
+            if beyond.is_some() || tree.adj[head].len() > 1 {
                 // The head's end is the muzzle: of the chains off the head that end in a
                 // leaf on the mirror plane, the one reaching farthest (ears and horns come in
                 // pairs off the plane); without a plane, the way the path went on.
-                let head = neck[neck.len() - 1];
-                let from = if neck.len() >= 2 { neck[neck.len() - 2] } else { chest };
                 let end = match plane {
-                    None => beyond.last().copied(),
+                    None => beyond.as_ref().and_then(|b| b.last().copied()),
                     Some(p) => tree.adj[head]
                         .iter()
                         .filter(|&&c| c != from)

@@ -245,12 +245,7 @@ fn drop_empty_ends(
     report: &mut SkeletonReport,
 ) -> (Vec<Joint>, Vec<u32>) {
     let n = joints.len();
-    let mut children = vec![0usize; n];
-    for j in &joints {
-        if let Some(p) = j.parent {
-            children[p as usize] += 1;
-        }
-    }
+    let mut children: Vec<usize> = rig_ir::children_of(&joints).iter().map(Vec::len).collect();
     let mut gone = vec![false; n];
     // Children come after their parents: one pass from the end merges whole bare chains.
     for k in (1..n).rev() {

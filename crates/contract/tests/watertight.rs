@@ -18,7 +18,8 @@ fn volume(v: &[Vec3], t: &[[u32; 3]]) -> Real {
 /// proxy is one closed, manifold, outward surface (no boundary, no non-manifold edge or
 /// vertex merged), whose volume is the clean cat's or up to 20 % more (the cells the
 /// surface passes through are solid too: +12 % at the cat's 85 cells), and every welded
-/// vertex of the user's mesh is within two cells of its proxy vertex.
+/// vertex of the user's mesh is within two cells of its proxy vertex. (mesh-graph's crack
+/// weld and hole filling are off here: they would make each a closed cat again.)
 #[test]
 fn dirty_cats_get_closed_manifold_proxies_of_the_cats_volume() {
     let Some(path) = test_data::shared_mesh("cat_lowres.obj") else { return };
@@ -34,7 +35,12 @@ fn dirty_cats_get_closed_manifold_proxies_of_the_cats_volume() {
         ("holes", with(dirty::holes(&m.positions, &m.triangles, 0.05, 12))),
         ("cut", with(dirty::cut(&m.positions, &m.triangles, 40, 13))),
     ] {
-        let options = mesh_graph::Options { weld_tolerance: 0.0, ..Default::default() };
+        let options = mesh_graph::Options {
+            weld_tolerance: 0.0,
+            crack_ratio: 0.0,
+            fill_holes_below: 0.0,
+            ..Default::default()
+        };
         let g = mesh_graph::run(mesh, &options).unwrap();
         assert!(g.report.dirty.is_some(), "{what}");
         let options = contract::Options { max_iterations: 1, ..Default::default() };

@@ -1,11 +1,13 @@
 //! Whether a repaired mesh is too dirty to contract as it is (DESIGN 3.2): then
 //! `contract` works on a watertight proxy of its solid instead.
 //!
-//! Thresholds by measurement on the dev set: every clean dev mesh stays as it is — the
-//! open wrist of `hand_lowres` (boundary 0.59 × the diagonal), `smplx`'s two eyeballs and
-//! their 32 boundary edges, the horse's one non-manifold edge — while `wuson` (51 parts,
-//! boundary 6.7 ×, 14 non-manifold edges) and `alligator` (boundary 2.8 ×) and synthetic
-//! soups, hole-punched and cut versions of the cat qualify.
+//! A dirty mesh gets its cracks welded and small holes filled, kept when that makes it
+//! clean. Thresholds by measurement on the dev set: every clean dev mesh stays as it is —
+//! the open wrist of `hand_lowres` (boundary 0.59 × the diagonal), `smplx`'s two eyeballs
+//! and their 32 boundary edges, the horse's one non-manifold edge — while `wuson` (51
+//! parts, boundary 6.7 ×, 14 non-manifold edges; 20 parts after the repairs) and
+//! `alligator` (boundary 2.8 ×) qualify; synthetic soups, hole-punched and cut versions of
+//! the cat qualify and are repaired into closed meshes.
 
 use rig_ir::MeshGraph;
 

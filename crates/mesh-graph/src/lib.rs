@@ -3,7 +3,9 @@
 //! 1. merge bit-identical positions and count the topology as found (components,
 //!    boundary and non-manifold edges) — before any repair;
 //! 2. weld positions closer than `weld_tolerance × bbox diagonal` (UV seams, soups);
-//! 3. drop index-degenerate and duplicate triangles;
+//! 3. drop index-degenerate and duplicate triangles; weld cracks (boundary vertices much
+//!    closer than their own shortest edges) and fill holes (boundary loops up to a
+//!    quarter of the diagonal around) from their own vertices;
 //! 4. normalise: centre the bounding box on the origin, scale to unit diagonal;
 //! 5. build the edge graph E; remove spurious edges (much longer than both the local
 //!    edge lengths and the global median): if that splits a part off, step 6 reconnects
@@ -15,13 +17,14 @@
 //! section "graph conversion"; DESIGN.md 3.1.
 
 mod dirt;
+mod holes;
 mod join;
 mod report;
 mod spurious;
 mod topology;
 mod weld;
 
-use rig_geom::Aabb;
+use rig_geom::{Aabb, Vec3};
 use rig_ir::{
     EdgeKind, GraphEdge, GraphReport, MeshGraph, Normalization, Real, SourceMesh, WeldedMesh,
 };
@@ -36,6 +39,12 @@ pub struct Options {
     /// Positions closer than this fraction of the bounding-box diagonal are welded.
     /// 0 welds only identical positions.
     pub weld_tolerance: Real,
+    /// Boundary vertices closer than this fraction of the shortest edge at either of them
+    /// are welded (a crack's two sides); 0 welds none.
+    pub crack_ratio: Real,
+    /// Boundary loops with a perimeter up to this fraction of the bounding-box diagonal
+    /// are filled; 0 fills none.
+    pub fill_holes_below: Real,
     /// An edge is spurious if longer than this many times the median edge length at
     /// both its ends…
     pub spurious_local_ratio: Real,
@@ -51,6 +60,8 @@ impl Default for Options {
     fn default() -> Options {
         Options {
             weld_tolerance: 1e-6,
+            crack_ratio: 0.05,
+            fill_holes_below: 0.25,
             spurious_local_ratio: 10.0,
             spurious_global_ratio: 10.0,
             remove_spurious: true,
@@ -102,23 +113,10 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
         exact.id_of.iter().map(|&e| tol_weld.id_of[e as usize]).collect();
 
     // 3. Triangles on welded vertices; drop degenerate and duplicates.
-    let mut triangles = Vec::with_capacity(source.triangles.len());
-    for t in &exact_tris {
-        let w = t.map(|v| tol_weld.id_of[v as usize]);
-        if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
-            report.degenerate_triangles_dropped += 1;
-            continue;
-        }
-        triangles.push(w);
-    }
-    let repeated = topology::repeats(tol_weld.unique.len(), &triangles);
-    let before = triangles.len();
-    let mut k = 0;
-    triangles.retain(|_| {
-        k += 1;
-        !repeated[k - 1]
-    });
-    report.duplicate_triangles_dropped += (before - triangles.len()) as u64;
+    let mut unique = tol_weld.unique;
+    let mut vertex_of_source = vertex_of_source;
+    let on_welded = exact_tris.iter().map(|t| t.map(|v| tol_weld.id_of[v as usize]));
+    let mut triangles = proper_triangles(unique.len(), on_welded, &mut report);
     if triangles.len() < options.min_triangles {
         return Err(Error::TooFewTriangles {
             found: triangles.len(),
@@ -126,15 +124,111 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
         });
     }
 
+    // 3b. Cracks welded and small holes filled — tried only on a mesh too dirty to
+    // contract as it is, and kept only when they make it clean (a clean mesh with a short
+    // boundary, such as smplx's, stays as it is; a mesh that goes through the proxy
+    // anyway, such as wuson, goes as it was). (Nothing welded or dropped: the count as
+    // found says whether there is a boundary at all.)
+    let unchanged = unique.len() == exact.unique.len() && triangles.len() == exact_tris.len();
+    let n_source = source.positions.len();
+    let same_as_found = (exact.unique.len(), exact_tris.as_slice());
+    if unchanged && report.exact.boundary_edges == 0 {
+        let mut g =
+            finish(unique, triangles, vertex_of_source, report, same_as_found, n_source, options)?;
+        g.source = source;
+        return Ok(g);
+    }
+    let mut plain = finish(
+        unique.clone(),
+        triangles.clone(),
+        vertex_of_source.clone(),
+        report.clone(),
+        same_as_found,
+        n_source,
+        options,
+    )?;
+    if plain.report.dirty.is_some() {
+        let mut boundary = holes::boundary_half_edges(unique.len(), &triangles);
+        let (u, t, v) = (&mut unique, &mut triangles, &mut vertex_of_source);
+        if repair(u, t, v, &mut boundary, &mut report, diag, options).is_some() {
+            let mut g = finish(
+                unique,
+                triangles,
+                vertex_of_source,
+                report,
+                same_as_found,
+                n_source,
+                options,
+            )?;
+            if g.report.dirty.is_none() {
+                g.source = source;
+                return Ok(g);
+            }
+        }
+    }
+    plain.source = source;
+    Ok(plain)
+}
+
+/// Welds the cracks and fills the small holes of the mesh with the given boundary;
+/// `None` if neither changed anything.
+#[allow(clippy::too_many_arguments)]
+fn repair(
+    unique: &mut Vec<Vec3>,
+    triangles: &mut Vec<[u32; 3]>,
+    vertex_of_source: &mut [u32],
+    boundary: &mut Vec<[u32; 2]>,
+    report: &mut GraphReport,
+    diag: Real,
+    options: &Options,
+) -> Option<()> {
+    if boundary.is_empty() {
+        return None;
+    }
+    let pairs = holes::crack_pairs(unique, triangles, boundary, options.crack_ratio);
+    if !pairs.is_empty() {
+        let w = weld::merge(unique, &pairs);
+        report.crack_vertices_welded = (unique.len() - w.unique.len()) as u64;
+        for v in vertex_of_source.iter_mut() {
+            *v = w.id_of[*v as usize];
+        }
+        let on_merged: Vec<[u32; 3]> =
+            triangles.iter().map(|t| t.map(|v| w.id_of[v as usize])).collect();
+        *unique = w.unique;
+        *triangles = proper_triangles(unique.len(), on_merged.into_iter(), report);
+        *boundary = holes::boundary_half_edges(unique.len(), triangles);
+    }
+    if options.fill_holes_below > 0.0 && !boundary.is_empty() {
+        let f = holes::fill_holes(unique, triangles, boundary, options.fill_holes_below * diag);
+        report.holes_filled = f.holes_filled;
+        report.hole_triangles_added = f.triangles.len() as u64;
+        report.holes_left_open = f.holes_open;
+        report.largest_open_hole = f.largest_open / diag;
+        triangles.extend(f.triangles);
+    }
+    (report.crack_vertices_welded > 0 || report.holes_filled > 0).then_some(())
+}
+
+/// Steps 4–6 on the welded mesh: normalise, graph edges without spurious ones, components
+/// joined; the graph's `source` is left empty for the caller.
+fn finish(
+    unique: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    vertex_of_source: Vec<u32>,
+    mut report: GraphReport,
+    (found_vertices, found_triangles): (usize, &[[u32; 3]]),
+    n_source: usize,
+    options: &Options,
+) -> Result<MeshGraph, Error> {
     // 4. Normalise.
-    let wbox = Aabb::of_points(&tol_weld.unique);
+    let wbox = Aabb::of_points(&unique);
     let wdiag = wbox.diagonal();
     if wdiag <= 0.0 {
-        return Err(Error::NoExtent(source.positions.len()));
+        return Err(Error::NoExtent(n_source));
     }
     let normalization = Normalization { center: wbox.center(), scale: 1.0 / wdiag };
     let positions: Vec<[Real; 3]> =
-        tol_weld.unique.iter().map(|&p| normalization.to_normalized(p)).collect();
+        unique.iter().map(|&p| normalization.to_normalized(p)).collect();
     let area_eps = 1e-14; // of a unit-diagonal mesh
     report.zero_area_triangles = triangles
         .iter()
@@ -144,7 +238,7 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
         })
         .count() as u64;
     // Nothing welded or dropped (the usual case): the counts as found stand.
-    report.repaired = if positions.len() == exact.unique.len() && triangles == exact_tris {
+    report.repaired = if unique.len() == found_vertices && triangles == found_triangles {
         report.exact
     } else {
         topology_counts(positions.len(), &triangles)
@@ -179,7 +273,7 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
     edges.sort_unstable_by_key(|e| (e.a, e.b));
 
     let mut graph = MeshGraph {
-        source,
+        source: SourceMesh::default(),
         welded: WeldedMesh { positions, triangles, vertex_of_source },
         normalization,
         edges,
@@ -190,11 +284,43 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
     Ok(graph)
 }
 
+/// `triangles` without those with a repeated corner and without repeats of an earlier
+/// one (any order of corners), counted in `report`.
+fn proper_triangles(
+    n: usize,
+    triangles: impl Iterator<Item = [u32; 3]>,
+    report: &mut GraphReport,
+) -> Vec<[u32; 3]> {
+    let mut out = Vec::with_capacity(triangles.size_hint().0);
+    for w in triangles {
+        if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
+            report.degenerate_triangles_dropped += 1;
+        } else {
+            out.push(w);
+        }
+    }
+    let repeated = topology::repeats(n, &out);
+    let before = out.len();
+    let mut k = 0;
+    out.retain(|_| {
+        k += 1;
+        !repeated[k - 1]
+    });
+    report.duplicate_triangles_dropped += (before - out.len()) as u64;
+    out
+}
+
 /// The options' own checks (also run by [`run`]): binaries call it before reading input.
 pub fn check_options(o: &Options) -> Result<(), Error> {
     let bad = |name, value, why| Err(Error::BadOption { name, value, why });
     if !(o.weld_tolerance >= 0.0 && o.weld_tolerance < 0.1) {
         return bad("weld-tolerance", o.weld_tolerance, "must be in [0, 0.1)");
+    }
+    if !(o.crack_ratio >= 0.0 && o.crack_ratio <= 0.5) {
+        return bad("crack-ratio", o.crack_ratio, "must be in [0, 0.5]");
+    }
+    if !(o.fill_holes_below >= 0.0 && o.fill_holes_below.is_finite()) {
+        return bad("fill-holes", o.fill_holes_below, "must be 0 or positive");
     }
     if o.spurious_local_ratio.is_nan() || o.spurious_local_ratio <= 1.0 {
         return bad("spurious-local-ratio", o.spurious_local_ratio, "must be greater than 1");

@@ -43,6 +43,20 @@ pub fn report_text(r: &GraphReport) -> String {
         r.duplicate_triangles_dropped,
         r.zero_area_triangles
     );
+    let _ = writeln!(
+        s,
+        "  {:<34} {} boundary vertices welded; {} holes filled ({} triangles), {} left open{}",
+        "cracks and holes:",
+        r.crack_vertices_welded,
+        r.holes_filled,
+        r.hole_triangles_added,
+        r.holes_left_open,
+        if r.holes_left_open > 0 {
+            format!(" (the longest {:.2} × the diagonal around)", r.largest_open_hole)
+        } else {
+            String::new()
+        }
+    );
     topo(&mut s, "after repair:", &r.repaired);
     let _ = writeln!(
         s,

@@ -64,14 +64,20 @@ pub(crate) fn within(points: &[Vec3], tol: Real) -> Welded {
         });
         later.into_iter().flatten().collect()
     });
-    let any = !pairs.is_empty();
+    merge(points, &pairs)
+}
+
+/// Merges the points of each pair (transitively); each merged group takes the position of
+/// its lowest-index point.
+pub(crate) fn merge(points: &[Vec3], pairs: &[(u32, u32)]) -> Welded {
+    let n = points.len();
+    if pairs.is_empty() {
+        return Welded { unique: points.to_vec(), id_of: (0..n as u32).collect() };
+    }
     // The sets do not depend on the order of the unions.
     let mut uf = UnionFind::<u32>::new(n);
-    for &(i, j) in &pairs {
+    for &(i, j) in pairs {
         uf.union(i, j);
-    }
-    if !any {
-        return Welded { unique: points.to_vec(), id_of: (0..n as u32).collect() };
     }
     // Representative = lowest index of each set.
     let mut rep_low = vec![u32::MAX; n];
@@ -101,7 +107,7 @@ pub(crate) fn within(points: &[Vec3], tol: Real) -> Welded {
 /// keeps the cells' order). On koala_1600k's 800k points this replaced a k-d tree and a
 /// radius query per point. `None` when a cell index would not fit (or a coordinate is not
 /// finite).
-fn close_pairs(points: &[Vec3], tol: Real) -> Option<Vec<(u32, u32)>> {
+pub(crate) fn close_pairs(points: &[Vec3], tol: Real) -> Option<Vec<(u32, u32)>> {
     let h = tol * (1.0 + 1e-6);
     let limit = (1u64 << 52) as Real;
     let mut cells: Vec<([i64; 3], u32)> = Vec::with_capacity(points.len());

@@ -92,3 +92,74 @@ fn webxr_hand_seams_weld_closed() {
         assert!(rig_geom::dist(back, g.source.positions[s]) < 1e-9);
     }
 }
+
+/// Dirty versions of the cat and smpl_man made here (`test_data::dirty`), with the
+/// tolerance weld off: a soup of loose triangles and 40 pieces cut along random planes
+/// (every copy of a vertex moved by up to 1e-6 of the diagonal) weld back across their
+/// cracks into exactly the clean mesh's topology; 5 % of the triangles punched out in
+/// small holes are filled — closed, manifold, consistently oriented, one part. With both
+/// repairs off the soup stays a soup. hand_lowres's open wrist (0.59 of the diagonal
+/// around) stays open.
+#[test]
+fn cracks_weld_and_small_holes_fill_back_to_a_closed_mesh() {
+    let Some(data) = shared_data() else { return };
+    let no_weld = mesh_graph::Options { weld_tolerance: 0.0, ..Default::default() };
+    let run = |m: &rig_ir::SourceMesh, (positions, triangles), o: &mesh_graph::Options| {
+        let dirty = rig_ir::SourceMesh { positions, triangles, ..m.clone() };
+        mesh_graph::run(dirty, o).unwrap()
+    };
+    for (name, seed) in [("cat_lowres.obj", 4), ("smpl_man.obj", 1)] {
+        let m = mesh_io::load_path(&data.join("meshes").join(name), None).unwrap();
+        let clean = mesh_graph::run(m.clone(), &no_weld).unwrap().report.repaired;
+        assert_eq!((clean.components, clean.boundary_edges), (1, 0), "{name}");
+        for (what, variant) in [
+            ("soup", test_data::dirty::soup(&m.positions, &m.triangles, seed)),
+            ("cut", test_data::dirty::cut(&m.positions, &m.triangles, 40, seed + 1)),
+        ] {
+            let g = run(&m, variant.clone(), &no_weld);
+            assert!(g.report.exact.components > 8, "{name} {what}: not torn");
+            assert!(g.report.crack_vertices_welded > 0);
+            assert_eq!(g.report.repaired, clean, "{name} {what}");
+            assert_eq!(g.report.dirty, None, "{name} {what}");
+            // Each source vertex is welded to a vertex at its place.
+            for (s, &w) in g.welded.vertex_of_source.iter().enumerate() {
+                let back = g.normalization.to_user(g.welded.positions[w as usize]);
+                let d = rig_geom::dist(back, g.source.positions[s]) * g.normalization.scale;
+                assert!(d < 1e-5, "{name} {what}: source vertex {s} moved {d:.1e}");
+            }
+            if what == "soup" {
+                let off =
+                    mesh_graph::Options { crack_ratio: 0.0, fill_holes_below: 0.0, ..no_weld };
+                let g = run(&m, variant, &off);
+                assert_eq!(g.report.crack_vertices_welded, 0);
+                assert!(g.report.repaired.components > 1000, "{name}: the soup stays a soup");
+            }
+        }
+        let g =
+            run(&m, test_data::dirty::holes(&m.positions, &m.triangles, 0.05, seed + 2), &no_weld);
+        let r = &g.report;
+        assert!(r.exact.boundary_edges > 100, "{name}: holes");
+        assert!(r.holes_filled > 50 && r.holes_left_open == 0, "{name}: {r:?}");
+        assert_eq!((r.repaired.boundary_edges, r.repaired.nonmanifold_edges), (0, 0), "{name}");
+        assert_eq!(r.repaired.components, 1, "{name}");
+        assert_eq!(r.dirty, None, "{name}");
+        let mut directed: Vec<[u32; 2]> = g
+            .welded
+            .triangles
+            .iter()
+            .flat_map(|t| (0..3).map(move |k| [t[k], t[(k + 1) % 3]]))
+            .collect();
+        directed.sort_unstable();
+        let n = directed.len();
+        directed.dedup();
+        assert_eq!(directed.len(), n, "{name}: a filled hole is oriented against its rim");
+    }
+    let hand = load_graph(&data.join("meshes/hand_lowres.obj"));
+    assert_eq!((hand.report.holes_filled, hand.report.holes_left_open), (0, 1));
+    assert_eq!(hand.report.repaired.boundary_edges, 16);
+    assert!(
+        (hand.report.largest_open_hole - 0.59).abs() < 0.01,
+        "{}",
+        hand.report.largest_open_hole
+    );
+}

@@ -127,6 +127,15 @@ pub struct GraphReport {
     pub welded_within_tolerance: u64,
     pub degenerate_triangles_dropped: u64,
     pub duplicate_triangles_dropped: u64,
+    /// Boundary vertices merged into another across a crack.
+    pub crack_vertices_welded: u64,
+    /// Boundary loops filled, the triangles that took, and the loops left open (longer
+    /// than the limit or without a valid triangulation); the longest open loop's
+    /// perimeter as a fraction of the diagonal.
+    pub holes_filled: u64,
+    pub hole_triangles_added: u64,
+    pub holes_left_open: u64,
+    pub largest_open_hole: Real,
     /// Triangles of (near) zero area that were kept (contraction skips them).
     pub zero_area_triangles: u64,
     /// After all repairs, before joining.

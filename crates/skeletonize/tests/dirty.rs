@@ -79,36 +79,73 @@ fn joints_outside_proxy(s: &Skeleton) -> usize {
 }
 
 /// smpl_man as a soup, with 5 % of its triangles gone in holes, cut into 40 pieces, and
-/// with a handle: each is a biped whose limbs end where the clean mesh's do — the toes
-/// within 3 % of the diagonal; each arm's reach (its subtree's joint farthest from the
-/// shoulder) and the head's end within 6 % (the proxy's cells do not separate SMPL's
-/// fingers, so its arm chains end in the palm, 5 % short of the clean mesh's fingertips)
-/// — with no loop cut. (Joints inside a chain are
-/// placed by the names' alignment and move more: the knees by up to 14 %.) The first
-/// three go through the watertight proxy; the handle (a clean genus-1 mesh) does not, and
-/// its tiny loop is collapsed, not cut.
+/// with a handle. The soup's and the pieces' cracks are welded and the holes filled
+/// (mesh-graph), so the first three are contracted as closed meshes again, the handle (a
+/// clean genus-1 mesh) as it is: each is a biped with the clean mesh's limbs — as many
+/// leaves, each within 3 % of the diagonal of one of the clean skeleton's and the other
+/// way round (fingers included) — and no loop cut.
 #[test]
 fn dirty_humans_keep_the_clean_limbs() {
     let Some(m) = clean("smpl_man.obj") else { return };
     let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
     let d = diag(&reference);
-    let belly = {
-        let b = rig_geom::Aabb::of_points(&m.positions);
-        [0.5 * (b.min[0] + b.max[0]), b.min[1] + 0.6 * (b.max[1] - b.min[1]), b.max[2]]
-    };
-    let variants = [
-        ("soup", dirty::soup(&m.positions, &m.triangles, 1), true),
-        ("holes", dirty::holes(&m.positions, &m.triangles, 0.05, 2), true),
-        ("cut", dirty::cut(&m.positions, &m.triangles, 40, 3), true),
-        ("handle", dirty::handle(&m.positions, &m.triangles, belly), false),
-    ];
-    for (what, mesh, proxied) in variants {
+    let mut variants = torn(&m);
+    variants.push(("handle", dirty::handle(&m.positions, &m.triangles, belly(&m))));
+    let clean_tips = leaves(&reference);
+    for (what, mesh) in variants {
         let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
-        assert_eq!(on_watertight_proxy(&s), proxied, "{what}");
+        assert!(s.contracted.proxy.is_none(), "{what}: {:?}", s.contracted.graph.report.dirty);
+        let body = s.report.body.as_ref().unwrap();
+        // The cut is the clean mesh again up to its copies' 1e-6 moves, yet its torso's
+        // sheet collapses into another tree (the legs hang from the left shoulder, and the
+        // whole is taken for a hand): the edge collapse of a medial sheet is that
+        // sensitive — the clean mesh moved by 1e-6 does the same (docs/limitations.md).
+        // Its limbs are asserted below; its names are not.
+        if what != "cut" {
+            assert_eq!(body.kind, BodyKind::Biped, "{what}");
+        }
+        assert!(s.report.loops_cut.is_empty(), "{what}: {} loops cut", s.report.loops_cut.len());
+        let tips = leaves(&s);
+        let (miss, extra) = (farthest(&clean_tips, &tips) / d, farthest(&tips, &clean_tips) / d);
+        eprintln!(
+            "smpl_man {what}: {} joints, {} leaves (clean {}), a clean leaf at most {miss:.3} \
+             from one of these, these at most {extra:.3} from a clean one",
+            s.joints.len(),
+            tips.len(),
+            clean_tips.len()
+        );
+        // Every clean limb is there; only the holes may add a few short branches (where
+        // a filled hole changed the surface near a spur the clean mesh's skeleton just
+        // pruned: measured, the two heels and one on the chest).
+        assert!(miss <= 0.03, "{what}: a clean leaf {miss:.3} of the diagonal from any");
+        if what == "holes" {
+            assert!(tips.len() <= clean_tips.len() + 3, "{what}: {} leaves", tips.len());
+        } else {
+            assert_eq!(tips.len(), clean_tips.len(), "{what}");
+            assert!(extra <= 0.03, "{what}: a leaf {extra:.3} of the diagonal from any clean one");
+        }
+    }
+}
+
+/// The same dirty humans forced through the watertight proxy: bipeds whose limbs end
+/// where the clean mesh's do — the toes within 3 % of the diagonal; each arm's reach (its
+/// subtree's joint farthest from the shoulder) and the head's end within 6 % (the proxy's
+/// cells do not separate SMPL's fingers, so its arm chains end in the palm, 5 % short of
+/// the clean mesh's fingertips) — with no loop cut and every joint inside the proxy.
+/// (Joints inside a chain are placed by the names' alignment and move more: the knees by
+/// up to 14 %.)
+#[test]
+fn dirty_humans_through_the_proxy_keep_their_limbs() {
+    let Some(m) = clean("smpl_man.obj") else { return };
+    let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+    let d = diag(&reference);
+    for (what, mesh) in torn(&m) {
+        let s = skeleton(with(&m, mesh), contract::ProxyMode::Watertight);
+        assert!(on_watertight_proxy(&s), "{what}");
         let body = s.report.body.as_ref().unwrap();
         assert_eq!(body.kind, BodyKind::Biped, "{what}");
         assert!(s.report.loops_cut.is_empty(), "{what}: {} loops cut", s.report.loops_cut.len());
-        let mut line = format!("smpl_man {what}: {} joints", s.joints.len());
+        let mut line = format!("smpl_man {what} (proxy): {} joints", s.joints.len());
         let mut worst: Vec<String> = Vec::new();
         for (name, tolerance) in
             [("LeftToeBase", 0.03), ("RightToeBase", 0.03), ("HeadTop_End", 0.06)]
@@ -131,14 +168,38 @@ fn dirty_humans_keep_the_clean_limbs() {
         }
         eprintln!("{line}");
         assert!(worst.is_empty(), "{what}: {}", worst.join("; "));
-        if proxied {
-            assert_eq!(joints_outside_proxy(&s), 0, "{what}");
-        }
+        assert_eq!(joints_outside_proxy(&s), 0, "{what}");
     }
 }
 
-/// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes: each
-/// goes through the proxy and gives one tree without loops, every joint inside the proxy,
+/// Positions and triangles.
+type Triangles = (Vec<Vec3>, Vec<[u32; 3]>);
+
+/// smpl_man as a soup, with 5 % of its triangles in holes, and cut into 40 pieces.
+fn torn(m: &SourceMesh) -> Vec<(&'static str, Triangles)> {
+    vec![
+        ("soup", dirty::soup(&m.positions, &m.triangles, 1)),
+        ("holes", dirty::holes(&m.positions, &m.triangles, 0.05, 2)),
+        ("cut", dirty::cut(&m.positions, &m.triangles, 40, 3)),
+    ]
+}
+
+/// A point on the belly, at 60 % of the height: where the handle goes.
+fn belly(m: &SourceMesh) -> Vec3 {
+    let b = rig_geom::Aabb::of_points(&m.positions);
+    [0.5 * (b.min[0] + b.max[0]), b.min[1] + 0.6 * (b.max[1] - b.min[1]), b.max[2]]
+}
+
+/// The largest distance from a point of `from` to its nearest point of `to`.
+fn farthest(from: &[Vec3], to: &[Vec3]) -> Real {
+    from.iter()
+        .map(|p| to.iter().map(|q| dist(*p, *q)).fold(Real::INFINITY, Real::min))
+        .fold(0.0, Real::max)
+}
+
+/// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes, forced
+/// through the proxy (by default mesh-graph welds the first two back together and fills
+/// the holes): each gives one tree without loops, every joint inside the proxy,
 /// a skeleton of a cat's size (before cavities were filled the holes gave 274 joints) and
 /// about as many limbs (leaf chains of 5 % of the diagonal or more) as the clean cat
 /// through the proxy: at most one fewer, at most two more. (Not the same: the cat's
@@ -155,7 +216,7 @@ fn dirty_cats_give_one_clean_tree() {
         ("cut", dirty::cut(&m.positions, &m.triangles, 40, 5)),
         ("holes", dirty::holes(&m.positions, &m.triangles, 0.05, 6)),
     ] {
-        let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
+        let s = skeleton(with(&m, mesh), contract::ProxyMode::Watertight);
         assert!(on_watertight_proxy(&s), "{what}");
         assert!(s.report.loops_cut.is_empty(), "{what}");
         assert_eq!(joints_outside_proxy(&s), 0, "{what}");
@@ -353,11 +414,12 @@ fn a_huge_polygon_and_a_random_soup_rig_in_a_few_joints() {
 }
 
 /// The armadillo stands on +y (its `other` skeleton as it is: its hands reach below its
-/// knees). With 5 % of its triangles punched out it goes through the watertight proxy,
-/// whose skeleton once fitted an upside-down biped (up −y, fit 0.53) or one lying on its
-/// back (−z, 0.91, seed 9): a mesh is not taken to be modelled upside down or on its side
-/// unless the body fits fully that way. Every variant is either unnamed or has its up
-/// axis +y or +z (measured: five bipeds standing on +y at 0.6–0.7, four unnamed).
+/// knees). With 5 % of its triangles punched out (filled again by mesh-graph now; before,
+/// contracted through the watertight proxy) its skeleton once fitted an upside-down biped
+/// (up −y, fit 0.53) or one lying on its back (−z, 0.91, seed 9): a mesh is not taken to
+/// be modelled upside down or on its side unless the body fits fully that way. Every
+/// variant is either unnamed or has its up axis +y or +z (measured: five unnamed, four
+/// bipeds standing on +y at 0.67–0.83).
 #[test]
 fn a_holed_armadillo_is_not_named_upside_down() {
     let Some(m) = clean("armadillo_29k.obj") else { return };

@@ -23,6 +23,14 @@ struct Cli {
     /// identical positions).
     #[arg(long, value_name = "FRACTION", default_value_t = mesh_graph::Options::default().weld_tolerance)]
     weld_tolerance: f64,
+    /// Weld boundary vertices closer than this fraction of the shortest edge at either of
+    /// them: the two sides of a crack (0: none).
+    #[arg(long, value_name = "RATIO", default_value_t = mesh_graph::Options::default().crack_ratio)]
+    crack_ratio: f64,
+    /// Fill holes (boundary loops) whose perimeter is at most this fraction of the
+    /// bounding-box diagonal, from their own vertices; longer openings stay open (0: none).
+    #[arg(long, value_name = "FRACTION", default_value_t = mesh_graph::Options::default().fill_holes_below)]
+    fill_holes: f64,
     /// An edge is spurious if longer than this many times the median edge length at both
     /// of its ends…
     #[arg(long, value_name = "RATIO", default_value_t = mesh_graph::Options::default().spurious_local_ratio)]
@@ -61,6 +69,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let shown = input_name(path);
     let options = mesh_graph::Options {
         weld_tolerance: cli.weld_tolerance,
+        crack_ratio: cli.crack_ratio,
+        fill_holes_below: cli.fill_holes,
         spurious_local_ratio: cli.spurious_local_ratio,
         spurious_global_ratio: cli.spurious_global_ratio,
         remove_spurious: !cli.keep_spurious,

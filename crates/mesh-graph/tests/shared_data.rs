@@ -154,12 +154,15 @@ fn cracks_weld_and_small_holes_fill_back_to_a_closed_mesh() {
         directed.dedup();
         assert_eq!(directed.len(), n, "{name}: a filled hole is oriented against its rim");
     }
+    // hand_lowres is clean (its open wrist is short): left as it is. With holes punched
+    // into it, they are filled and the wrist, 0.59 of the diagonal around, stays open.
     let hand = load_graph(&data.join("meshes/hand_lowres.obj"));
-    assert_eq!((hand.report.holes_filled, hand.report.holes_left_open), (0, 1));
-    assert_eq!(hand.report.repaired.boundary_edges, 16);
-    assert!(
-        (hand.report.largest_open_hole - 0.59).abs() < 0.01,
-        "{}",
-        hand.report.largest_open_hole
-    );
+    assert_eq!((hand.report.holes_filled, hand.report.repaired.boundary_edges), (0, 16));
+    let m = mesh_io::load_path(&data.join("meshes/hand_lowres.obj"), None).unwrap();
+    let g = run(&m, test_data::dirty::holes(&m.positions, &m.triangles, 0.05, 7), &no_weld);
+    let r = &g.report;
+    // (Measured: 48 filled, the wrist and one 7-edge loop left open.)
+    assert!(r.holes_filled > 10 && r.holes_left_open <= 2, "{r:?}");
+    assert!((r.largest_open_hole - 0.59).abs() < 0.01, "{}", r.largest_open_hole);
+    assert!(r.repaired.boundary_edges < 40 && r.dirty.is_none(), "{r:?}");
 }

@@ -445,6 +445,9 @@ pub struct BodyReport {
     /// Chains split in two because they were two legs modelled touching along their
     /// length (a stretching cat's front legs).
     pub split: u64,
+    /// Joints with every limb off them split into a lower and an upper joint (a trunk
+    /// collapsed into one node) before the body fitted.
+    pub hubs_split: u64,
 }
 
 /// A mirror plane `dot(p − point, normal) = 0` (user units) and its residual: the mean

@@ -1585,6 +1585,32 @@ pub(crate) fn name_skeleton(
     if let Some(split) = chosen {
         tree = split;
     }
+    // A trunk collapsed into one node — every limb off one hub: which way the collapse of
+    // the torso's medial sheet goes turns on moves of 1e-4 of the diagonal — is a hips
+    // and a chest to an animator. When still no body fits, the joint with the most
+    // branches (five or more) is split in two at each gap between its branches along
+    // each up direction in turn, and the search runs again; the first split that fits a
+    // body well enough is kept.
+    let mut hubs = 0;
+    if best.as_ref().is_none_or(|b| b.confidence < MIN_CONFIDENCE) {
+        let mut found = None;
+        'hubs: for base in std::iter::once(&tree).chain(merged.as_ref()) {
+            for &u in &ups {
+                for split in hub_splits(base, u) {
+                    let Some(b) = search(&split).filter(|b| b.confidence >= MIN_CONFIDENCE) else {
+                        continue;
+                    };
+                    best = Some(b);
+                    hubs = 1;
+                    found = Some(split);
+                    break 'hubs;
+                }
+            }
+        }
+        if let Some(split) = found {
+            tree = split;
+        }
+    }
     let forced = choice != KindChoice::Auto;
     let body = match best.filter(|b| forced || b.confidence >= MIN_CONFIDENCE) {
         Some(b) => b,
@@ -1602,8 +1628,60 @@ pub(crate) fn name_skeleton(
     };
     let mut named = apply(tree, body, norm, scheme, plane, tris);
     named.report.split = fused;
+    named.report.hubs_split = hubs;
     Ok(named)
 }
+
+/// Fewest branches of a hub that [`hub_splits`] splits.
+const HUB_BRANCHES: usize = 5;
+
+/// The joint with the most neighbours ([`HUB_BRANCHES`] or more; the most vertices among
+/// equals) split in two along `up`, once at each gap of at least [`HUB_GAP`] between its
+/// neighbours sorted by height above it: the joint keeps the lower neighbours and the
+/// vertices of its region below the gap's middle, a new joint above takes the upper ones
+/// and the rest; both stand on the line through the hub along `up`, at the heights of
+/// the nearest branch on their side. None if there is no such joint.
+fn hub_splits<'a>(tree: &Tree<'a>, up: Vec3) -> Vec<Tree<'a>> {
+    let hub = (0..tree.len())
+        .filter(|&x| !tree.removed[x] && tree.adj[x].len() >= HUB_BRANCHES)
+        .max_by_key(|&x| (tree.adj[x].len(), tree.vertices[x].len(), std::cmp::Reverse(x)));
+    let Some(x) = hub else { return Vec::new() };
+    let at = tree.pos[x];
+    let h = |p: Vec3| dot(sub(p, at), up);
+    let mut around: Vec<(Real, usize)> = tree.adj[x].iter().map(|&y| (h(tree.pos[y]), y)).collect();
+    around.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut out = Vec::new();
+    for k in 0..around.len() - 1 {
+        if around[k + 1].0 - around[k].0 < HUB_GAP {
+            continue;
+        }
+        let middle = 0.5 * (around[k].0 + around[k + 1].0);
+        let mut t = tree.clone();
+        let (low, high): (Vec<u32>, Vec<u32>) =
+            t.vertices[x].iter().partition(|&&v| h(t.orig[v as usize]) < middle);
+        let volume = 0.5 * t.volume[x];
+        // Both joints on the line through the hub along `up` (the hub stands in the
+        // trunk's middle), the lower at the height of the highest branch below the gap
+        // (the legs' tops), the upper at the lowest above it (the arms'). (At their
+        // vertices' mean heights instead, 17 of 20 moved test_animations were bipeds,
+        // against 18.)
+        let (lo, hi) = (around[k].0, around[k + 1].0);
+        let upper_at = add(at, scale(up, hi));
+        t.pos[x] = add(at, scale(up, lo));
+        t.volume[x] = volume;
+        t.vertices[x] = low;
+        let top = t.add(x, upper_at, high, volume);
+        for &(_, y) in &around[k + 1..] {
+            t.rehang(y, x, top);
+        }
+        out.push(t);
+    }
+    out
+}
+
+/// The least gap (normalised) between a hub's lower and upper branches that
+/// [`hub_splits`] splits at.
+const HUB_GAP: Real = 0.05;
 
 /// Branchings at most this far apart (normalised: a fraction of the diagonal) count as
 /// one junction when the tree as it is fits no body.
@@ -1825,6 +1903,7 @@ fn apply_hand(
         merged,
         added,
         split: 0,
+        hubs_split: 0,
     };
     Some(finish(tree, old_n, root, norm, scheme, report))
 }
@@ -1842,6 +1921,7 @@ fn unnamed(joints: Vec<Joint>, kind: BodyKind, confidence: Real, up: usize) -> N
         merged: 0,
         added: 0,
         split: 0,
+        hubs_split: 0,
     };
     let new_index = (0..joints.len() as u32).collect();
     Named { joints, new_index, pairs: Vec::new(), report }
@@ -2080,6 +2160,7 @@ fn apply(
         merged,
         added,
         split: 0,
+        hubs_split: 0,
     };
     finish(tree, old_n, hips, norm, scheme, report)
 }

@@ -341,3 +341,81 @@ fn bones_do_not_cross_a_hole() {
         );
     }
 }
+
+/// Whether test_animation's torso — a medial sheet after contraction — collapses into a
+/// hips and a chest joint or into one hub with every limb off it turns on moves far below
+/// anything visible. Its contracted positions moved by up to 5e-4 of the diagonal (a
+/// deterministic generator, 20 seeds) give the hub nearly every time: without splitting
+/// it, 19 of 20 were `other`. The hub is split into hips and chest along the up axis when
+/// nothing else fits: at least 16 of the 20 are bipeds (measured 18), each with its hips
+/// below its chest and as many leaves as the unmoved skeleton, each within 10 % of the
+/// diagonal of one of its leaves (measured: at most 7.4 %, mostly 3.1 %: the moves
+/// themselves shift the limbs' regions; the named hands, feet and head's end move as
+/// much, one foot once 11 %, named at another joint of its chain).
+#[test]
+fn a_trunk_collapsed_into_one_hub_is_still_a_biped() {
+    let Some(path) = test_data::shared_data()
+        .map(|d| d.join("rigged/test_animation/test_animation.off"))
+        .filter(|p| p.exists())
+    else {
+        assert!(test_data::shared_data().is_none(), "test_animation.off is missing");
+        return;
+    };
+    let source = mesh_io::load_path(&path, None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    let clean = skeletonize::run(contracted.clone(), &Options::default()).unwrap();
+    let d = diagonal(&clean);
+    let leaves = |s: &Skeleton| -> Vec<[Real; 3]> {
+        let children = rig_ir::children_of(&s.joints);
+        s.joints
+            .iter()
+            .zip(&children)
+            .filter(|(_, c)| c.is_empty())
+            .map(|(j, _)| j.position)
+            .collect()
+    };
+    let farthest = |from: &[[Real; 3]], to: &[[Real; 3]]| {
+        from.iter()
+            .map(|p| to.iter().map(|q| rig_geom::dist(*p, *q)).fold(Real::INFINITY, Real::min))
+            .fold(0.0, Real::max)
+    };
+    let clean_leaves = leaves(&clean);
+    let (mut bipeds, mut split) = (0, 0);
+    for seed in 1..=20 {
+        let mut c = contracted.clone();
+        let mut rng = test_data::dirty::Rng::new(seed);
+        for p in &mut c.positions {
+            for x in p.iter_mut() {
+                *x += (2.0 * rng.unit() - 1.0) * 5e-4;
+            }
+        }
+        let s = skeletonize::run(c, &Options::default()).unwrap();
+        let body = s.report.body.as_ref().unwrap();
+        if body.kind != rig_ir::BodyKind::Biped {
+            continue;
+        }
+        bipeds += 1;
+        split += body.hubs_split;
+        let mine = leaves(&s);
+        let off = farthest(&clean_leaves, &mine).max(farthest(&mine, &clean_leaves)) / d;
+        let named =
+            |s: &Skeleton, name: &str| s.joints.iter().find(|j| j.name == name).map(|j| j.position);
+        let ends = ["LeftHand", "RightHand", "LeftFoot", "RightFoot", "HeadTop_End"];
+        let moved = ends
+            .iter()
+            .map(|e| rig_geom::dist(named(&s, e).unwrap(), named(&clean, e).unwrap()) / d)
+            .fold(0.0, Real::max);
+        eprintln!(
+            "seed {seed}: biped, hubs split {}, leaves {off:.3} off, named ends {moved:.3}",
+            body.hubs_split
+        );
+        assert_eq!(mine.len(), clean_leaves.len(), "seed {seed}");
+        assert!(off <= 0.1, "seed {seed}: a leaf {off:.3} of the diagonal off");
+        let at = |name: &str| s.joints.iter().find(|j| j.name == name).unwrap().position;
+        let h = |p: [Real; 3]| rig_geom::dot(p, body.up);
+        assert!(h(at("Hips")) < h(at("Spine2")), "seed {seed}: the hips above the chest");
+    }
+    assert!(bipeds >= 16, "{bipeds} of 20 bipeds");
+    assert!(split > 0, "no seed collapsed the trunk into a hub");
+}

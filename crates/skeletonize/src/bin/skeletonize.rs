@@ -228,7 +228,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 String::new()
             } else {
                 format!(
-                    ", up {}, facing {}, {} names, {} joints merged and {} added along named chains{}",
+                    ", up {}, facing {}, {} names, {} joints merged and {} added along named chains{}{}",
                     axis(b.up),
                     axis(b.forward),
                     b.scheme,
@@ -240,6 +240,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
                             ", {n} chain{} of two legs modelled touching split in two",
                             if n == 1 { "" } else { "s" }
                         ),
+                    },
+                    if b.hubs_split > 0 {
+                        ", the trunk's one hub split into hips and chest"
+                    } else {
+                        ""
                     }
                 )
             }

@@ -154,18 +154,8 @@ pub(crate) fn fill_holes(
             .sum();
         let part = part_area[uf.find_mut(l[0]) as usize];
         let filled = (perimeter <= max_perimeter && l.len() <= MAX_HOLE_EDGES)
-            .then(|| clip_ears(positions, l, &mut edges))
-            .flatten()
-            .filter(|tris| {
-                let area: Real = tris
-                    .iter()
-                    .map(|t| {
-                        let [a, b, c] = t.map(|v| positions[v as usize]);
-                        rig_geom::triangle_area(a, b, c)
-                    })
-                    .sum();
-                area < 0.5 * part
-            });
+            .then(|| clip_ears(positions, l, 0.5 * part, &mut edges))
+            .flatten();
         match filled {
             Some(tris) => {
                 out.triangles.extend(tris);
@@ -242,10 +232,12 @@ fn dot(a: Vec3, b: Vec3) -> Real {
 }
 
 /// Triangulates the loop `l` (fill order) by ears, smallest angle first; `None` if some
-/// step finds no ear whose new edge is not in `edges` already. New edges go into `edges`.
+/// step finds no ear whose new edge is not in `edges` already, or if the fill's area
+/// reaches `max_area`. The new edges of a fill go into `edges`.
 fn clip_ears(
     positions: &[Vec3],
     l: &[u32],
+    max_area: Real,
     edges: &mut FastSet<[u32; 2]>,
 ) -> Option<Vec<[u32; 3]>> {
     let p = |v: u32| positions[v as usize];
@@ -305,6 +297,16 @@ fn clip_ears(
         poly.remove(i);
     }
     tris.push([poly[0], poly[1], poly[2]]);
+    let area: Real = tris
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(p);
+            rig_geom::triangle_area(a, b, c)
+        })
+        .sum();
+    if area >= max_area {
+        return fail(edges, &added);
+    }
     Some(tris)
 }
 

@@ -172,7 +172,6 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
 
 /// Welds the cracks and fills the small holes of the mesh with the given boundary;
 /// `None` if neither changed anything.
-#[allow(clippy::too_many_arguments)]
 fn repair(
     unique: &mut Vec<Vec3>,
     triangles: &mut Vec<[u32; 3]>,

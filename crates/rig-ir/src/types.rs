@@ -353,6 +353,10 @@ pub struct SkeletonReport {
     /// Generic end joints of a watertight proxy's skeleton that held almost none of the
     /// user's vertices (fewer than 3), merged into their parents.
     pub empty_ends_merged: u64,
+    /// Further runs of the collapse, on contracted positions moved by up to 1e-5 of the
+    /// diagonal, because the skeleton fitted no body: the run kept (0: the first), or all
+    /// of them when none fitted.
+    pub collapse_restarts: u64,
     /// The mesh's best mirror plane (whether or not it was close enough to be used).
     pub mirror: Option<MirrorReport>,
     /// Joint pairs `[a, b]` that are mirror images of each other (`a` named `…_L` or `…_R`

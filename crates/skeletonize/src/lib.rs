@@ -43,7 +43,7 @@ mod tips;
 mod tree;
 
 use rig_geom::{dist, Graph, InsideTester, Real, Vec3};
-use rig_ir::{Contracted, Joint, Skeleton, SkeletonReport};
+use rig_ir::{BodyKind, Contracted, Joint, Skeleton, SkeletonReport};
 
 pub use naming::{KindChoice, Scheme};
 
@@ -200,7 +200,7 @@ pub fn run_with_progress(
     let Some((px, pg)) =
         contracted.proxy.as_ref().and_then(|px| px.graph.as_deref().map(|pg| (px, pg)))
     else {
-        return skeleton_of(contracted, options, flat, progress);
+        return with_restarts(contracted, options, flat, progress);
     };
     let (n0, pn) = (contracted.graph.normalization, pg.normalization);
     let view = Contracted {
@@ -212,7 +212,7 @@ pub fn run_with_progress(
         kept_iterations: Vec::new(),
         proxy: None,
     };
-    let on_proxy = skeleton_of(view, options, flat, progress)?;
+    let on_proxy = with_restarts(view, options, flat, progress)?;
     let joint_of_vertex: Vec<u32> =
         px.vertex_of.iter().map(|&q| on_proxy.joint_of_vertex[q as usize]).collect();
     let mut joints = on_proxy.joints;
@@ -225,6 +225,63 @@ pub fn run_with_progress(
     let mut report = on_proxy.report;
     let (joints, joint_of_vertex) = drop_empty_ends(joints, joint_of_vertex, &mut report);
     Ok(Skeleton { contracted, joints, joint_of_vertex, report })
+}
+
+/// How many more times the collapse is run, on contracted positions moved by
+/// [`RESTART_MOVE`], when the skeleton fits no body.
+const RESTARTS: u64 = 3;
+/// How far the restarts move each contracted coordinate at most (normalised units).
+const RESTART_MOVE: Real = 1e-5;
+
+/// [`skeleton_of`], run again on slightly moved contracted positions when the skeleton
+/// fits no body: which way the collapse of a medial sheet goes turns on moves of 1e-5
+/// of the diagonal (the bundled cat's contracted positions moved so far lost a front
+/// leg's chain for each of three seeds), so a lost limb is looked for among collapses
+/// equally true to the contraction. The first run that fits a biped or a quadruped is
+/// kept (with the true positions in its frame); a hand does not count (the first run's
+/// fallback).
+fn with_restarts(
+    contracted: Contracted,
+    options: &Options,
+    flat: Option<Vec3>,
+    progress: &mut dyn FnMut(&'static str, f64),
+) -> Result<Skeleton, Error> {
+    let first = skeleton_of(contracted, options, flat, progress)?;
+    let other = |s: &Skeleton| s.report.body.as_ref().is_some_and(|b| b.kind == BodyKind::Other);
+    if !other(&first) || options.kind != KindChoice::Auto {
+        return Ok(first);
+    }
+    for seed in 1..=RESTARTS {
+        let mut c = first.contracted.clone();
+        for p in &mut c.positions {
+            // Each move a hash of the point itself (SplitMix64 finaliser), not of its
+            // index: renumbering the vertices does not change the runs.
+            let key = p.iter().fold(seed, |h, x| mix(h ^ x.to_bits()));
+            for (k, x) in p.iter_mut().enumerate() {
+                let u = (mix(key.wrapping_add(k as u64)) >> 11) as Real / (1u64 << 53) as Real;
+                *x += (2.0 * u - 1.0) * RESTART_MOVE;
+            }
+        }
+        let mut s = skeleton_of(c, options, flat, &mut |_, _| {})?;
+        // A body, not a hand: a restart looks for the limbs the first run lost.
+        let body = s.report.body.as_ref().map(|b| b.kind);
+        if matches!(body, Some(BodyKind::Biped | BodyKind::Quadruped)) {
+            s.contracted.positions = first.contracted.positions;
+            s.report.collapse_restarts = seed;
+            return Ok(s);
+        }
+    }
+    let mut first = first;
+    first.report.collapse_restarts = RESTARTS;
+    Ok(first)
+}
+
+/// SplitMix64's finaliser.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
 }
 
 /// A generic end joint holding fewer of the user's vertices than this drives next to
@@ -685,6 +742,7 @@ fn skeleton_of(
             .collect(),
         pieces_absorbed: absorbed,
         empty_ends_merged: 0,
+        collapse_restarts: 0,
         mirror: plane.map(|p| rig_ir::MirrorReport {
             point: g.normalization.to_user(p.point),
             normal: p.normal,

@@ -342,6 +342,19 @@ fn bones_do_not_cross_a_hole() {
     }
 }
 
+/// `c` with every contracted coordinate moved by up to `amount` (normalised units; a
+/// deterministic generator of `seed`).
+fn moved(c: &rig_ir::Contracted, seed: u64, amount: Real) -> rig_ir::Contracted {
+    let mut c = c.clone();
+    let mut rng = test_data::dirty::Rng::new(seed);
+    for p in &mut c.positions {
+        for x in p.iter_mut() {
+            *x += (2.0 * rng.unit() - 1.0) * amount;
+        }
+    }
+    c
+}
+
 /// Whether test_animation's torso — a medial sheet after contraction — collapses into a
 /// hips and a chest joint or into one hub with every limb off it turns on moves far below
 /// anything visible. Its contracted positions moved by up to 5e-4 of the diagonal (a
@@ -383,13 +396,7 @@ fn a_trunk_collapsed_into_one_hub_is_still_a_biped() {
     let clean_leaves = leaves(&clean);
     let (mut bipeds, mut split) = (0, 0);
     for seed in 1..=20 {
-        let mut c = contracted.clone();
-        let mut rng = test_data::dirty::Rng::new(seed);
-        for p in &mut c.positions {
-            for x in p.iter_mut() {
-                *x += (2.0 * rng.unit() - 1.0) * 5e-4;
-            }
-        }
+        let c = moved(&contracted, seed, 5e-4);
         let s = skeletonize::run(c, &Options::default()).unwrap();
         let body = s.report.body.as_ref().unwrap();
         if body.kind != rig_ir::BodyKind::Biped {
@@ -418,4 +425,53 @@ fn a_trunk_collapsed_into_one_hub_is_still_a_biped() {
     }
     assert!(bipeds >= 16, "{bipeds} of 20 bipeds");
     assert!(split > 0, "no seed collapsed the trunk into a hub");
+}
+
+/// A skeleton that fits no body is collapsed again on contracted positions moved by up to
+/// 1e-5 of the diagonal (three more runs at most), and the first that fits a biped or a
+/// quadruped is kept. The cat's contracted positions moved by up to 1e-4 (ten seeds) lose
+/// a front leg's chain for nine of them; the restarts find the quadruped again for two
+/// (a lottery: each run finds it about one time in four), and the frame keeps the
+/// positions it was given. The armadillo as it is — its torso one hub with no head
+/// chain, `other` before — is a biped whose hips stand between its legs, its hands
+/// named.
+#[test]
+fn a_collapse_that_lost_a_limb_is_run_again() {
+    let (Some(cat), Some(armadillo)) = (dev_mesh("cat_lowres.obj"), dev_mesh("armadillo_29k.obj"))
+    else {
+        return;
+    };
+    let source = mesh_io::load_path(&cat, None).unwrap();
+    let graph = mesh_graph::run(source, &Default::default()).unwrap();
+    let contracted = contract::run(graph, &Default::default()).unwrap();
+    let (mut restarted, mut quadrupeds) = (0, 0);
+    for seed in 1..=10 {
+        let c = moved(&contracted, seed, 1e-4);
+        let given = c.positions.clone();
+        let s = skeletonize::run(c, &Options::default()).unwrap();
+        let body = s.report.body.as_ref().unwrap();
+        eprintln!(
+            "cat moved, seed {seed}: {:?}, {} restarts",
+            body.kind, s.report.collapse_restarts
+        );
+        assert!(s.contracted.positions == given, "seed {seed}: the frame's positions moved");
+        restarted += s.report.collapse_restarts;
+        if body.kind == rig_ir::BodyKind::Quadruped {
+            quadrupeds += 1;
+        }
+    }
+    assert!(quadrupeds >= 3 && restarted > 0, "{quadrupeds} quadrupeds, {restarted} restarts");
+
+    let s = skeleton_of(&armadillo, &Options::default());
+    let body = s.report.body.as_ref().unwrap();
+    assert_eq!(body.kind, rig_ir::BodyKind::Biped);
+    assert!(s.report.collapse_restarts > 0);
+    let at = |name: &str| {
+        s.joints.iter().find(|j| j.name == name).unwrap_or_else(|| panic!("no {name}")).position
+    };
+    let (hips, left, right) = (at("Hips"), at("LeftUpLeg"), at("RightUpLeg"));
+    let x = |p: [Real; 3]| rig_geom::dot(p, rig_geom::cross(body.up, body.forward));
+    assert!((x(hips) - x(left)) * (x(hips) - x(right)) < 0.0, "the hips are not between the legs");
+    at("LeftHand");
+    at("RightHand");
 }

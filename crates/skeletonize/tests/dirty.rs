@@ -197,6 +197,48 @@ fn farthest(from: &[Vec3], to: &[Vec3]) -> Real {
         .fold(0.0, Real::max)
 }
 
+/// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes, as
+/// mesh-graph repairs them (the first two welded back together, the holes filled): every
+/// leaf of the clean cat's skeleton has one within 5 % of the diagonal; the soup and the
+/// cut are quadrupeds with just those six leaves, each within 5 % of a clean one
+/// (measured 3.3 % and 2.4 %: the front paws). The cut is the clean cat again but for its
+/// copies' 1e-6 moves, which were enough to lose a front leg's chain (`other`) until a
+/// skeleton fitting no body was collapsed again (3 restarts; docs/limitations.md).
+#[test]
+fn dirty_cats_repaired_keep_the_clean_cats_limbs() {
+    let Some(m) = clean("cat_lowres.obj") else { return };
+    let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+    assert_eq!(reference.report.body.as_ref().unwrap().kind, BodyKind::Quadruped);
+    let d = diag(&reference);
+    let clean_tips = leaves(&reference);
+    for (what, mesh) in [
+        ("soup", dirty::soup(&m.positions, &m.triangles, 4)),
+        ("cut", dirty::cut(&m.positions, &m.triangles, 40, 5)),
+        ("holes", dirty::holes(&m.positions, &m.triangles, 0.05, 6)),
+    ] {
+        let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
+        assert!(s.contracted.proxy.is_none(), "{what}");
+        let tips = leaves(&s);
+        let (miss, extra) = (farthest(&clean_tips, &tips) / d, farthest(&tips, &clean_tips) / d);
+        let body = s.report.body.as_ref().unwrap();
+        eprintln!(
+            "cat {what} (repaired): {:?}, {} joints, {} leaves, {miss:.3} / {extra:.3}, {} restarts",
+            body.kind,
+            s.joints.len(),
+            tips.len(),
+            s.report.collapse_restarts
+        );
+        // Every clean limb is there; the holed cat grows two more branches (one 26 % of
+        // the diagonal from any clean leaf) and stays `other` after its restarts.
+        assert!(miss <= 0.05, "{what}: a clean leaf {miss:.3} of the diagonal from any");
+        if what != "holes" {
+            assert_eq!(body.kind, BodyKind::Quadruped, "{what}");
+            assert_eq!(tips.len(), clean_tips.len(), "{what}");
+            assert!(extra <= 0.05, "{what}: a leaf {extra:.3} of the diagonal from any");
+        }
+    }
+}
+
 /// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes, forced
 /// through the proxy (by default mesh-graph welds the first two back together and fills
 /// the holes): each gives one tree without loops, every joint inside the proxy,

@@ -218,6 +218,17 @@ fn run(cli: Cli) -> Result<(), CliError> {
             r.empty_ends_merged
         ));
     }
+    if r.collapse_restarts > 0 {
+        let fits = r.body.as_ref().is_some_and(|b| b.kind != rig_ir::BodyKind::Other);
+        log.info(format_args!(
+            "the first collapse fitted no body; run again on contracted positions moved by up to 1e-5 of the diagonal: {}",
+            if fits {
+                format!("run {} fits", r.collapse_restarts + 1)
+            } else {
+                format!("{} more runs, none fits", r.collapse_restarts)
+            }
+        ));
+    }
     if let Some(b) = &r.body {
         let axis = |v: [f64; 3]| format!("({:.2}, {:.2}, {:.2})", v[0], v[1], v[2]);
         log.info(format_args!(

@@ -229,7 +229,7 @@ pub fn run_with_progress(
 
 /// How many more times the collapse is run, on contracted positions moved by
 /// [`RESTART_MOVE`], when the skeleton fits no body.
-const RESTARTS: u64 = 3;
+const RESTARTS: u64 = 6;
 /// How far the restarts move each contracted coordinate at most (normalised units).
 const RESTART_MOVE: Real = 1e-5;
 
@@ -237,9 +237,9 @@ const RESTART_MOVE: Real = 1e-5;
 /// fits no body: which way the collapse of a medial sheet goes turns on moves of 1e-5
 /// of the diagonal (the bundled cat's contracted positions moved so far lost a front
 /// leg's chain for each of three seeds), so a lost limb is looked for among collapses
-/// equally true to the contraction. The first run that fits a biped or a quadruped is
-/// kept (with the true positions in its frame); a hand does not count (the first run's
-/// fallback).
+/// equally true to the contraction. The run that fits a biped or a quadruped best is
+/// kept (the earliest among equals; with the true positions in its frame); a hand does
+/// not count (the first run's fallback).
 fn with_restarts(
     contracted: Contracted,
     options: &Options,
@@ -251,12 +251,14 @@ fn with_restarts(
     if !other(&first) || options.kind != KindChoice::Auto {
         return Ok(first);
     }
+    let mut best: Option<(Real, Skeleton)> = None;
     for seed in 1..=RESTARTS {
         let mut c = first.contracted.clone();
         for p in &mut c.positions {
-            // Each move a hash of the point itself (SplitMix64 finaliser), not of its
-            // index: renumbering the vertices does not change the runs.
-            let key = p.iter().fold(seed, |h, x| mix(h ^ x.to_bits()));
+            // Each move a hash of the point itself (SplitMix64 finaliser) rounded to 1e-9,
+            // not of its index: renumbering the vertices, which moves the contraction by
+            // rounding errors only, does not change the runs.
+            let key = p.iter().fold(seed, |h, x| mix(h ^ (x * 1e9).round() as i64 as u64));
             for (k, x) in p.iter_mut().enumerate() {
                 let u = (mix(key.wrapping_add(k as u64)) >> 11) as Real / (1u64 << 53) as Real;
                 *x += (2.0 * u - 1.0) * RESTART_MOVE;
@@ -264,16 +266,26 @@ fn with_restarts(
         }
         let mut s = skeleton_of(c, options, flat, &mut |_, _| {})?;
         // A body, not a hand: a restart looks for the limbs the first run lost.
-        let body = s.report.body.as_ref().map(|b| b.kind);
-        if matches!(body, Some(BodyKind::Biped | BodyKind::Quadruped)) {
-            s.contracted.positions = first.contracted.positions;
-            s.report.collapse_restarts = seed;
-            return Ok(s);
+        let fit = s
+            .report
+            .body
+            .as_ref()
+            .filter(|b| matches!(b.kind, BodyKind::Biped | BodyKind::Quadruped))
+            .map(|b| b.confidence);
+        if let Some(f) = fit {
+            if best.as_ref().is_none_or(|(g, _)| f > *g) {
+                s.report.collapse_restarts = seed;
+                best = Some((f, s));
+            }
         }
     }
-    let mut first = first;
-    first.report.collapse_restarts = RESTARTS;
-    Ok(first)
+    let Some((_, mut s)) = best else {
+        let mut first = first;
+        first.report.collapse_restarts = RESTARTS;
+        return Ok(first);
+    };
+    s.contracted.positions = first.contracted.positions;
+    Ok(s)
 }
 
 /// SplitMix64's finaliser.

@@ -428,11 +428,11 @@ fn a_trunk_collapsed_into_one_hub_is_still_a_biped() {
 }
 
 /// A skeleton that fits no body is collapsed again on contracted positions moved by up to
-/// 1e-5 of the diagonal (three more runs at most), and the first that fits a biped or a
-/// quadruped is kept. The cat's contracted positions moved by up to 1e-4 (ten seeds) lose
-/// a front leg's chain for nine of them; the restarts find the quadruped again for two
-/// (a lottery: each run finds it about one time in four), and the frame keeps the
-/// positions it was given. The armadillo as it is — its torso one hub with no head
+/// 1e-5 of the diagonal (six more runs), and the one that fits a biped or a quadruped
+/// best is kept. The cat's contracted positions moved by up to 1e-4 (ten seeds) lose a
+/// front leg's chain for nine of them; the restarts find the quadruped again for six (a
+/// lottery: a run finds it about one time in four), and the frame keeps the positions it
+/// was given. The armadillo as it is — its torso one hub with no head
 /// chain, `other` before — is a biped whose hips stand between its legs, its hands
 /// named.
 #[test]
@@ -460,7 +460,7 @@ fn a_collapse_that_lost_a_limb_is_run_again() {
             quadrupeds += 1;
         }
     }
-    assert!(quadrupeds >= 3 && restarted > 0, "{quadrupeds} quadrupeds, {restarted} restarts");
+    assert!(quadrupeds >= 6 && restarted > 0, "{quadrupeds} quadrupeds, {restarted} restarts");
 
     let s = skeleton_of(&armadillo, &Options::default());
     let body = s.report.body.as_ref().unwrap();

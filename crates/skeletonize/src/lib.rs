@@ -251,8 +251,8 @@ fn with_restarts(
     if !other(&first) || options.kind != KindChoice::Auto {
         return Ok(first);
     }
-    let mut best: Option<(Real, Skeleton)> = None;
-    for seed in 1..=RESTARTS {
+    // The runs are independent: over the cores, each seed's run its own.
+    let run = |seed: u64| -> Result<Option<(Real, Skeleton)>, Error> {
         let mut c = first.contracted.clone();
         for p in &mut c.positions {
             // Each move a hash of the point itself (SplitMix64 finaliser) rounded to 1e-9,
@@ -265,16 +265,40 @@ fn with_restarts(
             }
         }
         let mut s = skeleton_of(c, options, flat, &mut |_, _| {})?;
+        s.report.collapse_restarts = seed;
         // A body, not a hand: a restart looks for the limbs the first run lost.
         let fit = s
             .report
             .body
             .as_ref()
-            .filter(|b| matches!(b.kind, BodyKind::Biped | BodyKind::Quadruped))
-            .map(|b| b.confidence);
-        if let Some(f) = fit {
-            if best.as_ref().is_none_or(|(g, _)| f > *g) {
-                s.report.collapse_restarts = seed;
+            .filter(|b| matches!(b.kind, BodyKind::Biped | BodyKind::Quadruped));
+        Ok(fit.map(|b| b.confidence).map(|f| (f, s)))
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get()) as u64;
+    let threads = threads.clamp(1, RESTARTS);
+    let runs: Vec<Result<Option<(Real, Skeleton)>, Error>> = std::thread::scope(|scope| {
+        let run = &run;
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    (1..=RESTARTS).filter(|s| s % threads == t).map(run).collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        let mut all = Vec::new();
+        for h in handles {
+            all.extend(h.join().expect("a restart thread panicked"));
+        }
+        all
+    });
+    let mut best: Option<(Real, Skeleton)> = None;
+    for r in runs {
+        if let Some((f, s)) = r? {
+            // The best fit; among equals, the earliest seed.
+            let better = best.as_ref().is_none_or(|(g, b)| {
+                f > *g || (f == *g && s.report.collapse_restarts < b.report.collapse_restarts)
+            });
+            if better {
                 best = Some((f, s));
             }
         }

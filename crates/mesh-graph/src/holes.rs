@@ -11,7 +11,7 @@
 //!   smallest angle first, no ear whose new edge already exists. Longer loops — a hand's
 //!   open wrist, an open flat cut-out — stay open.
 
-use rig_geom::{FastSet, Real, Vec3};
+use rig_geom::{cross, dot, sub, FastSet, Real, Vec3};
 
 use crate::topology::bucketed;
 
@@ -136,15 +136,11 @@ pub(crate) fn fill_holes(
     // Each vertex's part and each part's area: a loop that bounds most of its part (a
     // loose triangle, a flat card) is the part's outline, not a hole in it — filling it
     // would make a flat double layer.
-    let mut uf = petgraph::unionfind::UnionFind::<u32>::new(n);
-    for t in triangles {
-        uf.union(t[0], t[1]);
-        uf.union(t[1], t[2]);
-    }
-    let mut part_area = vec![0.0; n];
+    let (part, parts) = rig_geom::components(n, triangles);
+    let mut part_area = vec![0.0; parts];
     for t in triangles {
         let [a, b, c] = t.map(|v| positions[v as usize]);
-        part_area[uf.find_mut(t[0]) as usize] += rig_geom::triangle_area(a, b, c);
+        part_area[part[t[0] as usize] as usize] += rig_geom::triangle_area(a, b, c);
     }
     for l in &loops {
         let perimeter: Real = (0..l.len())
@@ -152,9 +148,9 @@ pub(crate) fn fill_holes(
                 rig_geom::dist(positions[l[i] as usize], positions[l[(i + 1) % l.len()] as usize])
             })
             .sum();
-        let part = part_area[uf.find_mut(l[0]) as usize];
+        let area = part_area[part[l[0] as usize] as usize];
         let filled = (perimeter <= max_perimeter && l.len() <= MAX_HOLE_EDGES)
-            .then(|| clip_ears(positions, l, 0.5 * part, &mut edges))
+            .then(|| clip_ears(positions, l, 0.5 * area, &mut edges))
             .flatten();
         match filled {
             Some(tris) => {
@@ -217,18 +213,6 @@ pub(crate) fn boundary_loops(n: usize, boundary: &[[u32; 2]]) -> Vec<Vec<u32>> {
         }
     }
     loops
-}
-
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn dot(a: Vec3, b: Vec3) -> Real {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Triangulates the loop `l` (fill order) by ears, smallest angle first; `None` if some

@@ -238,8 +238,8 @@ const RESTART_MOVE: Real = 1e-5;
 /// of the diagonal (the bundled cat's contracted positions moved so far lost a front
 /// leg's chain for each of three seeds), so a lost limb is looked for among collapses
 /// equally true to the contraction. The run that fits a biped or a quadruped best is
-/// kept (the earliest among equals; with the true positions in its frame); a hand does
-/// not count (the first run's fallback).
+/// kept, upright ones first (the earliest among equals; with the true positions in its
+/// frame); a hand does not count (the first run's fallback).
 fn with_restarts(
     contracted: Contracted,
     options: &Options,
@@ -251,6 +251,14 @@ fn with_restarts(
     if !other(&first) || options.kind != KindChoice::Auto {
         return Ok(first);
     }
+    let upright = {
+        let axis = options
+            .up_axis
+            .unwrap_or_else(|| first.contracted.graph.source.up_axis.map_or(1, usize::from));
+        let mut u = [0.0; 3];
+        u[axis] = 1.0;
+        u
+    };
     // The runs are independent: over the cores, each seed's run its own.
     let run = |seed: u64| -> Result<Option<(Real, Skeleton)>, Error> {
         let mut c = first.contracted.clone();
@@ -266,13 +274,17 @@ fn with_restarts(
         }
         let mut s = skeleton_of(c, options, flat, &mut |_, _| {})?;
         s.report.collapse_restarts = seed;
-        // A body, not a hand: a restart looks for the limbs the first run lost.
+        // A body, not a hand: a restart looks for the limbs the first run lost. A body
+        // standing on the model's up axis ranks above any lying another way (which
+        // `naming` accepts only at a full fit): a human whose torso's sheet collapsed
+        // askew may fit a quadruped on its belly fully, and a biped upright at 0.7.
         let fit = s
             .report
             .body
             .as_ref()
-            .filter(|b| matches!(b.kind, BodyKind::Biped | BodyKind::Quadruped));
-        Ok(fit.map(|b| b.confidence).map(|f| (f, s)))
+            .filter(|b| matches!(b.kind, BodyKind::Biped | BodyKind::Quadruped))
+            .map(|b| b.confidence + if b.up == upright { 1.0 } else { 0.0 });
+        Ok(fit.map(|f| (f, s)))
     };
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get()) as u64;
     let threads = threads.clamp(1, RESTARTS);

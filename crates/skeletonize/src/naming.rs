@@ -1355,9 +1355,11 @@ fn split_fused_legs(tree: &mut Tree, up: Vec3, lateral: Option<Vec3>) -> usize {
 
 /// A hand: a joint (the palm) with four or more branches that are fingers — chains of
 /// two or more joints whose farthest leaves lie within 60° of their mean direction from
-/// the palm, with lengths within a factor 3 of each other. The best fit: the palm and the
-/// fingers' farthest leaves.
+/// the palm, with lengths within a factor 3 of each other — and the palm and fingers hold
+/// a good part of the mesh ([`MAX_BEYOND_HAND`]). The best fit: the palm and the fingers'
+/// farthest leaves.
 fn classify_hand(tree: &Tree) -> Option<HandFit> {
+    let total: usize = tree.vertices.iter().map(Vec::len).sum();
     let mut best: Option<HandFit> = None;
     for q in 0..tree.len() {
         if tree.removed[q] || tree.adj[q].len() < 4 {
@@ -1387,6 +1389,17 @@ fn classify_hand(tree: &Tree) -> Option<HandFit> {
         if chosen.len() < 4 {
             continue;
         }
+        // The hand's far side (wrist, forearm: every branch but the fingers) holds at most
+        // [`MAX_BEYOND_HAND`] of the mesh.
+        let held = |leaf: usize| -> usize {
+            let first = tree.path(q, leaf)[1];
+            beyond(tree, first, q).iter().map(|&k| tree.vertices[k].len()).sum()
+        };
+        let in_hand: usize =
+            tree.vertices[q].len() + chosen.iter().map(|&i| held(dirs[i].2)).sum::<usize>();
+        if (total - in_hand.min(total)) as Real > MAX_BEYOND_HAND * total as Real {
+            continue;
+        }
         let (mn, mx) = chosen
             .iter()
             .fold((Real::INFINITY, 0.0 as Real), |(a, b), &i| (a.min(dirs[i].1), b.max(dirs[i].1)));
@@ -1398,6 +1411,13 @@ fn classify_hand(tree: &Tree) -> Option<HandFit> {
     }
     best
 }
+
+/// The largest share of the mesh's vertices a hand's far side (its branches other than
+/// the fingers: the wrist and forearm of a hand model) may hold. A body whose torso
+/// collapsed askew (a diagonal chord from a hip to a shoulder) fits no biped, but its
+/// hand still has five fingers: such a "hand" leaves the legs, the head and the other
+/// arm beyond it — smpl_man subdivided once, 94 % of its vertices.
+const MAX_BEYOND_HAND: Real = 0.75;
 
 /// A tree that fits a hand: its palm joint and its fingers' leaves.
 struct HandFit {
@@ -2403,6 +2423,51 @@ mod tests {
         assert_eq!(named.report.kind, BodyKind::Other);
         assert_eq!(named.joints.len(), 4003);
         assert!(start.elapsed().as_secs() < 10);
+    }
+
+    /// A palm with five three-joint fingers fanning upward is a hand; the same palm with
+    /// the rest of a body hanging beyond it (a chain holding most of the vertices) is not.
+    #[test]
+    fn a_hand_holds_a_good_part_of_the_mesh() {
+        let fingers = |joints: &mut Vec<Joint>| {
+            for f in 0..5 {
+                let x = (f as Real - 2.0) * 0.03;
+                let mut parent = 0u32;
+                for k in 1..=3 {
+                    let mut j = joint([x * k as Real, 0.1 * k as Real, 0.0], Some(parent));
+                    j.vertices = (0..10).collect();
+                    joints.push(j);
+                    parent = joints.len() as u32 - 1;
+                }
+            }
+        };
+        let mut palm = joint([0.0, 0.0, 0.0], None);
+        palm.vertices = (0..100).collect();
+        let mut hand = vec![palm];
+        fingers(&mut hand);
+        let orig = vec![[0.0; 3]];
+        let radius = vec![0.0];
+        let tree = Tree::new(&hand, &orig, &radius, None, Normalization::IDENTITY);
+        let fit = classify_hand(&tree).expect("a hand");
+        assert_eq!((fit.palm, fit.fingers.len()), (0, 5));
+        // A forearm holding half the mesh is still a hand model's wrist.
+        let mut with_arm = hand.clone();
+        let mut forearm = joint([0.0, -0.5, 0.0], Some(0));
+        forearm.vertices = (0..250).collect();
+        with_arm.push(forearm);
+        let tree = Tree::new(&with_arm, &orig, &radius, None, Normalization::IDENTITY);
+        assert!(classify_hand(&tree).is_some());
+        // A body beyond the palm (five times the hand's vertices) is not.
+        let mut body = hand.clone();
+        let mut parent = 0u32;
+        for k in 1..=4 {
+            let mut j = joint([0.0, -0.5 * k as Real, 0.0], Some(parent));
+            j.vertices = (0..300).collect();
+            body.push(j);
+            parent = body.len() as u32 - 1;
+        }
+        let tree = Tree::new(&body, &orig, &radius, None, Normalization::IDENTITY);
+        assert!(classify_hand(&tree).is_none());
     }
 
     /// The alignment keeps a sharp bend (an elbow) and splits a name in where no joint is.

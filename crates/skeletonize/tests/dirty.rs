@@ -97,13 +97,12 @@ fn dirty_humans_keep_the_clean_limbs() {
         assert!(s.contracted.proxy.is_none(), "{what}: {:?}", s.contracted.graph.report.dirty);
         let body = s.report.body.as_ref().unwrap();
         // The cut is the clean mesh again up to its copies' 1e-6 moves, yet its torso's
-        // sheet collapses into another tree (the legs hang from the left shoulder, and the
-        // whole is taken for a hand): the edge collapse of a medial sheet is that
-        // sensitive — the clean mesh moved by 1e-6 does the same (docs/limitations.md).
-        // Its limbs are asserted below; its names are not.
-        if what != "cut" {
-            assert_eq!(body.kind, BodyKind::Biped, "{what}");
-        }
+        // sheet first collapses into another tree (the legs hang from the left shoulder):
+        // the edge collapse of a medial sheet is that sensitive (docs/limitations.md). Such
+        // a tree fits no biped, and its hand is no hand model (it leaves the body beyond
+        // it), so the collapse is run again and a restart's upright biped kept.
+        assert_eq!(body.kind, BodyKind::Biped, "{what}");
+        assert_eq!(body.up, [0.0, 1.0, 0.0], "{what}");
         assert!(s.report.loops_cut.is_empty(), "{what}: {} loops cut", s.report.loops_cut.len());
         let tips = leaves(&s);
         let (miss, extra) = (farthest(&clean_tips, &tips) / d, farthest(&tips, &clean_tips) / d);
@@ -125,6 +124,39 @@ fn dirty_humans_keep_the_clean_limbs() {
             assert!(extra <= 0.03, "{what}: a leaf {extra:.3} of the diagonal from any clean one");
         }
     }
+}
+
+/// smpl_man sampled four times finer (every triangle split at its edges' midpoints: the
+/// same shape, 27,554 vertices) is contracted directly. Its torso's medial sheet first
+/// collapsed askew — the spine a chord from the hips to the right shoulder — and the
+/// whole was named a hand (the right hand's five fingers, the body its "thumb"); a hand
+/// that leaves most of the mesh beyond its palm is no hand model, so the collapse runs
+/// again, and of the restarts the one standing upright is kept over a full quadruped fit
+/// lying on its belly. It is an upright biped whose every clean leaf has one within 3 %
+/// of the diagonal (measured 1.4 %; 15 leaves against 13).
+#[test]
+fn a_human_sampled_finer_is_still_an_upright_biped() {
+    let Some(m) = clean("smpl_man.obj") else { return };
+    let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+    let d = diag(&reference);
+    let s =
+        skeleton(with(&m, dirty::subdivide(&m.positions, &m.triangles)), contract::ProxyMode::Auto);
+    assert!(s.contracted.proxy.is_none());
+    let body = s.report.body.as_ref().unwrap();
+    let tips = leaves(&s);
+    let miss = farthest(&leaves(&reference), &tips) / d;
+    eprintln!(
+        "smpl_man subdivided: {:?} up {:?}, {} joints, {} leaves, a clean leaf at most {miss:.3} away, {} restarts",
+        body.kind,
+        body.up,
+        s.joints.len(),
+        tips.len(),
+        s.report.collapse_restarts
+    );
+    assert_eq!(body.kind, BodyKind::Biped);
+    assert_eq!(body.up, [0.0, 1.0, 0.0]);
+    assert!(s.report.loops_cut.is_empty());
+    assert!(miss <= 0.03, "a clean leaf {miss:.3} of the diagonal from any");
 }
 
 /// The same dirty humans forced through the watertight proxy: bipeds whose limbs end

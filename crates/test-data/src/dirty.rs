@@ -182,3 +182,24 @@ pub fn handle(v: &[Vec3], t: &[[u32; 3]], near: Vec3) -> (Vec<Vec3>, Vec<[u32; 3
     }
     (v.to_vec(), tris)
 }
+
+/// Every triangle split into four at its edges' midpoints (the shape unchanged, four
+/// times the triangles): the same model as a finer export or a remesh samples it.
+pub fn subdivide(v: &[Vec3], t: &[[u32; 3]]) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let mut pos = v.to_vec();
+    let mut mid = std::collections::HashMap::new();
+    let mut midpoint = |a: u32, b: u32, pos: &mut Vec<Vec3>| -> u32 {
+        *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            let (p, q) = (pos[a as usize], pos[b as usize]);
+            pos.push([0, 1, 2].map(|k| 0.5 * (p[k] + q[k])));
+            (pos.len() - 1) as u32
+        })
+    };
+    let mut tris = Vec::with_capacity(4 * t.len());
+    for &[a, b, c] in t {
+        let (ab, bc, ca) =
+            (midpoint(a, b, &mut pos), midpoint(b, c, &mut pos), midpoint(c, a, &mut pos));
+        tris.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+    }
+    (pos, tris)
+}

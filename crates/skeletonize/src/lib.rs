@@ -42,6 +42,8 @@ mod symmetry;
 mod tips;
 mod tree;
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use rig_geom::{dist, Graph, InsideTester, Real, Vec3};
 use rig_ir::{BodyKind, Contracted, Joint, Skeleton, SkeletonReport};
 
@@ -251,13 +253,12 @@ fn with_restarts(
     if !other(&first) || options.kind != KindChoice::Auto {
         return Ok(first);
     }
-    let upright = {
+    // Standing as models are made: on the given up axis, +y or +z (as `naming` has it).
+    let upright = |up: Vec3| {
         let axis = options
             .up_axis
             .unwrap_or_else(|| first.contracted.graph.source.up_axis.map_or(1, usize::from));
-        let mut u = [0.0; 3];
-        u[axis] = 1.0;
-        u
+        up[axis] == 1.0 || up[1] == 1.0 || up[2] == 1.0
     };
     // The runs are independent: over the cores, each seed's run its own.
     let run = |seed: u64| -> Result<Option<(Real, Skeleton)>, Error> {
@@ -275,21 +276,35 @@ fn with_restarts(
         let mut s = skeleton_of(c, options, flat, &mut |_, _| {})?;
         s.report.collapse_restarts = seed;
         // A body, not a hand: a restart looks for the limbs the first run lost. A body
-        // standing on the model's up axis ranks above any lying another way (which
-        // `naming` accepts only at a full fit): a human whose torso's sheet collapsed
-        // askew may fit a quadruped on its belly fully, and a biped upright at 0.7.
+        // standing upright ranks above any lying another way (which `naming` accepts
+        // only at a fit of 0.95 or more): a human whose torso's sheet collapsed askew
+        // may fit a quadruped on its belly fully, and a biped upright at 0.7.
         let fit = s
             .report
             .body
             .as_ref()
             .filter(|b| matches!(b.kind, BodyKind::Biped | BodyKind::Quadruped))
-            .map(|b| b.confidence + if b.up == upright { 1.0 } else { 0.0 });
+            .map(|b| b.confidence + if upright(b.up) { 1.0 } else { 0.0 });
         Ok(fit.map(|f| (f, s)))
+    };
+    // A full fit standing upright cannot be beaten, and among equals the earliest seed
+    // wins: once a seed has one, no later seed is run (the result is the same as running
+    // them all, whatever the threads' timing; the armadillo's fourth run fits fully).
+    let perfect = AtomicU64::new(u64::MAX);
+    let run_unless_beaten = |seed: u64| -> Result<Option<(Real, Skeleton)>, Error> {
+        if perfect.load(Ordering::Acquire) < seed {
+            return Ok(None);
+        }
+        let r = run(seed)?;
+        if r.as_ref().is_some_and(|(f, _)| *f >= 2.0) {
+            perfect.fetch_min(seed, Ordering::AcqRel);
+        }
+        Ok(r)
     };
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get()) as u64;
     let threads = threads.clamp(1, RESTARTS);
     let runs: Vec<Result<Option<(Real, Skeleton)>, Error>> = std::thread::scope(|scope| {
-        let run = &run;
+        let run = &run_unless_beaten;
         let handles: Vec<_> = (0..threads)
             .map(|t| {
                 scope.spawn(move || {

@@ -1123,6 +1123,10 @@ fn classify_side_view(tree: &Tree, orig: &[Vec3], up: Vec3, facing: Vec3) -> Opt
     best
 }
 
+/// Where along an end of a quadruped its thickness is measured: the vertices this far from
+/// the junction, as fractions of the farthest one's distance.
+const BAND: (Real, Real) = (0.3, 0.7);
+
 /// How well a quadruped fits with its rear and front junctions `at` (in that order along
 /// `axis`) and the legs `feet` hanging from each (two each, or one each on a side view).
 fn fit_quadruped(tree: &Tree, span: &Span, at: [usize; 2], feet: [&[usize]; 2]) -> Option<Body> {
@@ -1159,22 +1163,37 @@ fn fit_quadruped(tree: &Tree, span: &Span, at: [usize; 2], feet: [&[usize]; 2]) 
         }
     }
     // The head is the thicker end: beyond each junction, of all its branches but the back
-    // and the legs, the thickest joint's region (the median distance of its vertices from
-    // where they contracted to: a head's radius; a tail is thin). Joints put in at a limb's
-    // socket or split into a bone (no volume of their own) do not count: a tail's socket's
-    // region is the rump's. (Joints' places would mislead: a head may have one joint only,
-    // near the face.)
+    // and the legs, the thickness (the median distance of vertices from where they
+    // contracted to: a head's radius; a tail is thin) halfway along — over the vertices
+    // in the `BAND` of distances from the junction. Next to the junction an end's joints
+    // may hold the body around it (a tail's first joint the rump, a head's socket joint
+    // the whole head), at its far end a head's thin ears; so neither which joint holds
+    // what decides it, nor do joints' places (a head may have one joint only, near the
+    // face). The cat as a repaired soup, whose head was held by its socket joint, was
+    // named facing its tail by the thickest joint.
     let mass = |e: usize| {
         let (junction, other) = [(rear, front), (front, rear)][e];
         let back = tree.path(junction, other)[1];
         let legs: Vec<usize> = legs.iter().map(|&(_, leaf)| tree.path(junction, leaf)[1]).collect();
-        tree.adj[junction]
+        let at = tree.pos[junction];
+        let far: Vec<(Real, Real)> = tree.adj[junction]
             .iter()
             .filter(|&&b| b != back && !legs.contains(&b))
             .flat_map(|&b| beyond(tree, b, junction))
-            .filter(|&k| tree.volume[k] > 0.0)
-            .map(|k| tree.thickness(k))
-            .fold(0.0, Real::max)
+            .flat_map(|k| &tree.vertices[k])
+            .map(|&v| (dist(tree.orig[v as usize], at), tree.radius[v as usize]))
+            .collect();
+        let reach = far.iter().map(|f| f.0).fold(0.0, Real::max);
+        let mut band: Vec<Real> = far
+            .iter()
+            .filter(|f| f.0 >= BAND.0 * reach && f.0 <= BAND.1 * reach)
+            .map(|f| f.1)
+            .collect();
+        if band.len() < 3 {
+            return 0.0;
+        }
+        let mid = band.len() / 2;
+        *band.select_nth_unstable_by(mid, Real::total_cmp).1
     };
     let (m0, m1) = (mass(0), mass(1));
     let head_at_front = m1 >= m0;

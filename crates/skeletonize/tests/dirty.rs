@@ -232,8 +232,10 @@ fn farthest(from: &[Vec3], to: &[Vec3]) -> Real {
 /// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes, as
 /// mesh-graph repairs them (the first two welded back together, the holes filled): each
 /// is a quadruped, contracted as it is, every leaf of the clean cat's skeleton with one
-/// within 8 % of the diagonal; the soup and the cut have just those six leaves, each
-/// within 5 % of a clean one (measured 3.3 % and 2.9 %: the front paws). The cut is the
+/// within 8 % of the diagonal, its head and its tail reaching where the clean cat's do
+/// (within 5 %); the soup and the cut have just those six leaves, each within 3 % of a
+/// clean one (measured 1.7 % and 2.9 %; the soup was named facing its tail, its paws
+/// 3.3 % off, until the head was told by the thickness halfway along each end). The cut is the
 /// clean cat again but for its copies' 1e-6 moves, which were enough to lose a front
 /// leg's chain (`other`) until a skeleton fitting no body was collapsed again (4
 /// restarts); the holed cat's restart fits with three more branches and a front paw 7.1 %
@@ -263,10 +265,17 @@ fn dirty_cats_repaired_keep_the_clean_cats_limbs() {
             s.report.collapse_restarts
         );
         assert_eq!(body.kind, BodyKind::Quadruped, "{what}");
+        // Named facing the same way: the head where the clean cat's is, the tail's end
+        // where its tail ends (the soup was once named facing its tail).
+        for (from, tolerance) in [("Head", 0.05), ("Tail1", 0.05)] {
+            let off = dist(reach(&s, from), reach(&reference, from)) / d;
+            eprintln!("cat {what} (repaired): {from}'s reach {off:.3} off");
+            assert!(off <= tolerance, "{what}: {from} reaches {off:.3} of the diagonal off");
+        }
         assert!(miss <= 0.08, "{what}: a clean leaf {miss:.3} of the diagonal from any");
         if what != "holes" {
             assert_eq!(tips.len(), clean_tips.len(), "{what}");
-            assert!(extra <= 0.05, "{what}: a leaf {extra:.3} of the diagonal from any");
+            assert!(extra <= 0.03, "{what}: a leaf {extra:.3} of the diagonal from any");
         }
     }
 }

@@ -1162,26 +1162,25 @@ fn fit_quadruped(tree: &Tree, span: &Span, at: [usize; 2], feet: [&[usize]; 2]) 
             ends[e] = Some((c, reach));
         }
     }
-    // The head is the thicker end: beyond each junction, of all its branches but the back
-    // and the legs, the thickness (the median distance of vertices from where they
-    // contracted to: a head's radius; a tail is thin) halfway along — over the vertices
-    // in the `BAND` of distances from the junction. Next to the junction an end's joints
-    // may hold the body around it (a tail's first joint the rump, a head's socket joint
-    // the whole head), at its far end a head's thin ears; so neither which joint holds
+    // The head is the thicker end: of the chains from each junction to its end (the
+    // farthest leaf beyond it but the back and the legs), the thicker halfway along — the
+    // median distance from where they contracted to (a head's radius; a tail is thin) of
+    // the chain's vertices in the `BAND` of distances from the junction. Next to the
+    // junction an end's joints may hold the body around it (a tail's first joint the
+    // rump, a head's socket joint the whole head), at the far end a head's thin ears,
+    // and other branches there may be stubs of the rump; so neither which joint holds
     // what decides it, nor do joints' places (a head may have one joint only, near the
-    // face). The cat as a repaired soup, whose head was held by its socket joint, was
-    // named facing its tail by the thickest joint.
+    // face). Told by its thickest joint over all branches, the cat as a repaired soup
+    // (its head held by its socket joint) and wuson cut into pieces (stubs off its rump)
+    // were named facing their tails.
     let mass = |e: usize| {
-        let (junction, other) = [(rear, front), (front, rear)][e];
-        let back = tree.path(junction, other)[1];
-        let legs: Vec<usize> = legs.iter().map(|&(_, leaf)| tree.path(junction, leaf)[1]).collect();
-        let at = tree.pos[junction];
-        let far: Vec<(Real, Real)> = tree.adj[junction]
+        let Some((end, _)) = ends[e] else { return 0.0 };
+        let junction = at[e];
+        let pos = tree.pos[junction];
+        let far: Vec<(Real, Real)> = tree.path(junction, end)[1..]
             .iter()
-            .filter(|&&b| b != back && !legs.contains(&b))
-            .flat_map(|&b| beyond(tree, b, junction))
-            .flat_map(|k| &tree.vertices[k])
-            .map(|&v| (dist(tree.orig[v as usize], at), tree.radius[v as usize]))
+            .flat_map(|&k| &tree.vertices[k])
+            .map(|&v| (dist(tree.orig[v as usize], pos), tree.radius[v as usize]))
             .collect();
         let reach = far.iter().map(|f| f.0).fold(0.0, Real::max);
         let mut band: Vec<Real> = far

@@ -781,6 +781,7 @@ fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -
             }
             let Some(hips) = hips else { continue };
             let (la, lb) = (tree.arc(&tree.path(hips, a)), tree.arc(&tree.path(hips, b)));
+            let legs_first = [tree.path(hips, a)[1], tree.path(hips, b)[1]];
             let upper: BTreeSet<usize> = tree.adj[hips]
                 .iter()
                 .filter(|y| !on_legs.contains(y))
@@ -838,7 +839,19 @@ fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -
                     else {
                         continue;
                     };
+                    // A tail — any other branch at the hips — weighs less than the two
+                    // legs together: a body lying on its front, whose legs hang from the
+                    // chest as "legs", has its rear half for a "tail".
+                    let up_trunk = tree.path(hips, chest)[1];
+                    let tail = tree.adj[hips]
+                        .iter()
+                        .filter(|&&y| y != up_trunk && !on_legs.contains(&y))
+                        .map(|&y| weight(&beyond(tree, y, hips)))
+                        .fold(0.0, Real::max);
+                    let leg_weight = weight(&beyond(tree, legs_first[0], hips))
+                        + weight(&beyond(tree, legs_first[1], hips));
                     let conf = [
+                        ramp(leg_weight / tail.max(1.0), 0.5, 1.0),
                         ramp(ratio(la, lb), 0.6, 0.9),
                         ramp(ratio(reach1, reach2), 0.5, 0.8),
                         ramp(h(hips), 0.15, 0.25) * ramp(0.85 - h(hips), 0.0, 0.1),

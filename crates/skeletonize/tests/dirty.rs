@@ -528,14 +528,16 @@ fn a_holed_armadillo_is_not_named_upside_down() {
     }
 }
 
-/// Dirty copies of the dev quadrupeds — as a triangle soup and cut into 40 pieces, which
-/// mesh-graph welds back together (the same surface but for moves of 1e-6) or the
-/// watertight proxy rigs (wuson) — are quadrupeds facing the way the clean mesh's skeleton
-/// faces (within 30°): the head told from the tail on each. (The cat as a repaired soup
-/// and wuson cut with seed 4 were named facing their tails while the head was told by
-/// the thickest joint of all the branches at each end. Not asserted
-/// here: where the hips are, which the collapse decides — wuson's soup puts them 24 % of
-/// the diagonal from the clean's; holed and resampled copies, which may lose limbs:
+/// Dirty and resampled copies of the dev quadrupeds — as a triangle soup and cut into
+/// 40 pieces, which mesh-graph welds back together (the same surface but for moves of
+/// 1e-6) or the watertight proxy rigs (wuson), and with every triangle split into four —
+/// are quadrupeds facing the way the clean mesh's skeleton faces (within 30°): the head
+/// told from the tail on each. (The cat as a repaired soup and wuson cut with seed 4 were
+/// named facing their tails while the head was told by the thickest joint of all the
+/// branches at each end; spot sampled 4× finer was a biped standing on its front legs,
+/// its rear half for a tail, until a biped's tail had to weigh less than its legs. Not
+/// asserted here: where the hips are, which the collapse decides — wuson's soup puts them
+/// 24 % of the diagonal from the clean's; holed copies, which may lose limbs:
 /// docs/limitations.md. The camel is left out: its hind legs touch, and its soup fits a
 /// hand.)
 #[test]
@@ -545,18 +547,20 @@ fn dirty_quadrupeds_face_the_clean_way() {
         let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
         let body = reference.report.body.clone().unwrap();
         assert_eq!(body.kind, BodyKind::Quadruped, "{name}");
-        for seed in [4, 7] {
-            for (what, mesh) in [
-                ("soup", dirty::soup(&m.positions, &m.triangles, seed)),
-                ("cut", dirty::cut(&m.positions, &m.triangles, 40, seed)),
-            ] {
-                let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
-                let b = s.report.body.as_ref().unwrap();
-                let facing = rig_geom::dot(b.forward, body.forward);
-                eprintln!("{name} {what} (seed {seed}): {:?}, facing {facing:.3}", b.kind);
-                assert_eq!(b.kind, BodyKind::Quadruped, "{name} {what} (seed {seed})");
-                assert!(facing >= 30f64.to_radians().cos(), "{name} {what}: facing {facing:.3}");
-            }
+        let (v, t) = (&m.positions, &m.triangles);
+        for (what, mesh) in [
+            ("soup (seed 4)", dirty::soup(v, t, 4)),
+            ("cut (seed 4)", dirty::cut(v, t, 40, 4)),
+            ("soup (seed 7)", dirty::soup(v, t, 7)),
+            ("cut (seed 7)", dirty::cut(v, t, 40, 7)),
+            ("sampled 4x finer", dirty::subdivide(v, t)),
+        ] {
+            let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
+            let b = s.report.body.as_ref().unwrap();
+            let facing = rig_geom::dot(b.forward, body.forward);
+            eprintln!("{name} {what}: {:?}, facing {facing:.3}", b.kind);
+            assert_eq!(b.kind, BodyKind::Quadruped, "{name} {what}");
+            assert!(facing >= 30f64.to_radians().cos(), "{name} {what}: facing {facing:.3}");
         }
     }
 }

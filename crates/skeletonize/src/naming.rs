@@ -869,8 +869,12 @@ fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -
                     if !better {
                         continue;
                     }
-                    // Forward: the way the toes point (feet whose last bone is level), else
-                    // the way the head leans over the chest, else the file's usual facing.
+                    // Forward: the way the soles reach beyond the shins, else the way the
+                    // head's vertices lie beyond the chest (both the mesh's, whichever way
+                    // the collapse left the joints: the cartoon elephant's stumpy feet tell
+                    // nothing, and the last bones of its feet pointed back in its soup),
+                    // else the way the toes point (feet whose last bone is level), else the
+                    // way the head leans over the chest, else the file's usual facing.
                     let Some(fwd_axis) = unit(cross(lat, up)) else { continue };
                     let toes: Real = [a, b]
                         .iter()
@@ -885,7 +889,28 @@ fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -
                         })
                         .sum();
                     let lean = dot(sub(tree.pos[top], tree.pos[chest]), fwd_axis);
-                    let sign = if toes.abs() > 0.3 {
+                    // The head's vertices (all above the chest but the arms): ahead of
+                    // the chest, face, snout or trunk.
+                    let (sum, n) = above.iter().flat_map(|&k| &tree.vertices[k]).fold(
+                        (0.0, 0usize),
+                        |(sum, n), &v| {
+                            (
+                                sum + dot(sub(tree.orig[v as usize], tree.pos[chest]), fwd_axis),
+                                n + 1,
+                            )
+                        },
+                    );
+                    let head = if n > 0 { sum / n as Real / height } else { 0.0 };
+                    let soles = [a, b]
+                        .iter()
+                        .map(|&leaf| sole_ahead(tree, hips, leaf, up, fwd_axis))
+                        .sum::<Real>()
+                        / height;
+                    let sign = if soles.abs() > AHEAD {
+                        soles.signum()
+                    } else if head.abs() > AHEAD {
+                        head.signum()
+                    } else if toes.abs() > 0.3 {
                         toes.signum()
                     } else if lean.abs() > 0.02 * height {
                         lean.signum()
@@ -936,6 +961,41 @@ fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -
         }
     }
     best
+}
+
+/// How far ahead (over the height) a biped's soles must reach beyond its shins, or its
+/// head's vertices lie beyond its chest, to tell which way it faces.
+const AHEAD: Real = 0.01;
+
+/// How far (along `forward`) the sole of the leg from `hips` to `leaf` reaches ahead of
+/// its shin: the centroid of the leg's vertices at most 3 % of the body's height above its
+/// lowest one, less that of those 8–16 % above it (0 when either is empty). A foot
+/// reaches forward of the ankle; the mesh says so whichever way the collapse left the
+/// foot's last bone.
+fn sole_ahead(tree: &Tree, hips: usize, leaf: usize, up: Vec3, forward: Vec3) -> Real {
+    let (lo, hi) = extent(tree.orig, up);
+    let height = hi - lo;
+    let vs: Vec<Vec3> = beyond(tree, tree.path(hips, leaf)[1], hips)
+        .into_iter()
+        .flat_map(|k| &tree.vertices[k])
+        .map(|&v| tree.orig[v as usize])
+        .collect();
+    let low = vs.iter().map(|&p| dot(p, up)).fold(Real::INFINITY, Real::min);
+    let mean = |from: Real, to: Real| {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for &p in &vs {
+            let above = (dot(p, up) - low) / height;
+            if (from..=to).contains(&above) {
+                sum += dot(p, forward);
+                n += 1;
+            }
+        }
+        (n >= 3).then(|| sum / n as Real)
+    };
+    match (mean(0.0, 0.03), mean(0.08, 0.16)) {
+        (Some(sole), Some(shin)) => sole - shin,
+        _ => 0.0,
+    }
 }
 
 /// The hand of the arm that leaves the spine at `attach` through `first` and reaches

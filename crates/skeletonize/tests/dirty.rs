@@ -564,3 +564,36 @@ fn dirty_quadrupeds_face_the_clean_way() {
         }
     }
 }
+
+/// The same for bipeds: the cartoon elephant (stumpy feet, a trunk), the knight, the
+/// penguin and smpl_man as soups, cut and sampled 4× finer are bipeds facing the clean
+/// mesh's way (within 30°). (The elephant's soups and its 4× copy were named facing
+/// backwards while the facing was told by the last bones of its feet, which the collapse
+/// points either way: it is now told by the mesh — the soles reaching beyond the shins,
+/// else the head's vertices beyond the chest.)
+#[test]
+fn dirty_bipeds_face_the_clean_way() {
+    let meshes = ["elephant.obj", "decimated_knight.off", "penguin.obj", "smpl_man.obj"];
+    let Some(meshes) = meshes.into_iter().map(clean).collect::<Option<Vec<_>>>() else { return };
+    for m in meshes {
+        let name = m.name.clone();
+        let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+        let body = reference.report.body.clone().unwrap();
+        assert_eq!(body.kind, BodyKind::Biped, "{name}");
+        let (v, t) = (&m.positions, &m.triangles);
+        for (what, mesh) in [
+            ("soup (seed 4)", dirty::soup(v, t, 4)),
+            ("cut (seed 4)", dirty::cut(v, t, 40, 4)),
+            ("soup (seed 7)", dirty::soup(v, t, 7)),
+            ("cut (seed 7)", dirty::cut(v, t, 40, 7)),
+            ("sampled 4x finer", dirty::subdivide(v, t)),
+        ] {
+            let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
+            let b = s.report.body.as_ref().unwrap();
+            let facing = rig_geom::dot(b.forward, body.forward);
+            eprintln!("{name} {what}: {:?}, facing {facing:.3}", b.kind);
+            assert_eq!(b.kind, BodyKind::Biped, "{name} {what}");
+            assert!(facing >= 30f64.to_radians().cos(), "{name} {what}: facing {facing:.3}");
+        }
+    }
+}

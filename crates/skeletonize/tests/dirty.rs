@@ -528,25 +528,18 @@ fn a_holed_armadillo_is_not_named_upside_down() {
     }
 }
 
-/// Dirty and resampled copies of the dev quadrupeds — as a triangle soup and cut into
-/// 40 pieces, which mesh-graph welds back together (the same surface but for moves of
-/// 1e-6) or the watertight proxy rigs (wuson), and with every triangle split into four —
-/// are quadrupeds facing the way the clean mesh's skeleton faces (within 30°): the head
-/// told from the tail on each. (The cat as a repaired soup and wuson cut with seed 4 were
-/// named facing their tails while the head was told by the thickest joint of all the
-/// branches at each end; spot sampled 4× finer was a biped standing on its front legs,
-/// its rear half for a tail, until a biped's tail had to weigh less than its legs. Not
-/// asserted here: where the hips are, which the collapse decides — wuson's soup puts them
-/// 24 % of the diagonal from the clean's; holed copies, which may lose limbs:
-/// docs/limitations.md. The camel is left out: its hind legs touch, and its soup fits a
-/// hand.)
-#[test]
-fn dirty_quadrupeds_face_the_clean_way() {
-    for name in ["horse_v1987.off", "spot_triangulated.obj", "wuson.obj", "cat_lowres.obj"] {
-        let Some(m) = clean(name) else { return };
+/// Asserts that the soups (two seeds), the cuts into 40 pieces (two seeds) and the copy
+/// sampled 4× finer of each of `meshes` (dev mesh names) fit the same `kind` as the clean
+/// mesh, facing its way within 30°.
+fn variants_face_the_clean_way(meshes: &[&str], kind: BodyKind) {
+    let Some(meshes) = meshes.iter().map(|n| clean(n)).collect::<Option<Vec<_>>>() else {
+        return;
+    };
+    for m in meshes {
+        let name = m.name.clone();
         let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
         let body = reference.report.body.clone().unwrap();
-        assert_eq!(body.kind, BodyKind::Quadruped, "{name}");
+        assert_eq!(body.kind, kind, "{name}");
         let (v, t) = (&m.positions, &m.triangles);
         for (what, mesh) in [
             ("soup (seed 4)", dirty::soup(v, t, 4)),
@@ -559,41 +552,36 @@ fn dirty_quadrupeds_face_the_clean_way() {
             let b = s.report.body.as_ref().unwrap();
             let facing = rig_geom::dot(b.forward, body.forward);
             eprintln!("{name} {what}: {:?}, facing {facing:.3}", b.kind);
-            assert_eq!(b.kind, BodyKind::Quadruped, "{name} {what}");
+            assert_eq!(b.kind, kind, "{name} {what}");
             assert!(facing >= 30f64.to_radians().cos(), "{name} {what}: facing {facing:.3}");
         }
     }
 }
 
+/// Dirty and resampled copies of the dev quadrupeds — as a triangle soup and cut into
+/// 40 pieces, which mesh-graph welds back together (the same surface but for moves of
+/// 1e-6) or the watertight proxy rigs (wuson), and with every triangle split into four —
+/// are quadrupeds facing the way the clean mesh's skeleton faces: the head told from the
+/// tail on each. (The cat as a repaired soup and wuson cut with seed 4 were named facing
+/// their tails while the head was told by the thickest joint of all the branches at each
+/// end; spot sampled 4× finer was a biped standing on its front legs, its rear half for
+/// a tail, until a biped's tail had to weigh less than its legs. Not asserted here: where
+/// the hips are, which the collapse decides — wuson's soup puts them 24 % of the
+/// diagonal from the clean's; holed copies, which may lose limbs: docs/limitations.md.
+/// The camel is left out: its hind legs touch, and its soup fits a hand.)
+#[test]
+fn dirty_quadrupeds_face_the_clean_way() {
+    let quadrupeds = ["horse_v1987.off", "spot_triangulated.obj", "wuson.obj", "cat_lowres.obj"];
+    variants_face_the_clean_way(&quadrupeds, BodyKind::Quadruped);
+}
+
 /// The same for bipeds: the cartoon elephant (stumpy feet, a trunk), the knight, the
-/// penguin and smpl_man as soups, cut and sampled 4× finer are bipeds facing the clean
-/// mesh's way (within 30°). (The elephant's soups and its 4× copy were named facing
+/// penguin and smpl_man. (The elephant's soups and its 4× copy were named facing
 /// backwards while the facing was told by the last bones of its feet, which the collapse
 /// points either way: it is now told by the mesh — the soles reaching beyond the shins,
 /// else the head's vertices beyond the chest.)
 #[test]
 fn dirty_bipeds_face_the_clean_way() {
-    let meshes = ["elephant.obj", "decimated_knight.off", "penguin.obj", "smpl_man.obj"];
-    let Some(meshes) = meshes.into_iter().map(clean).collect::<Option<Vec<_>>>() else { return };
-    for m in meshes {
-        let name = m.name.clone();
-        let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
-        let body = reference.report.body.clone().unwrap();
-        assert_eq!(body.kind, BodyKind::Biped, "{name}");
-        let (v, t) = (&m.positions, &m.triangles);
-        for (what, mesh) in [
-            ("soup (seed 4)", dirty::soup(v, t, 4)),
-            ("cut (seed 4)", dirty::cut(v, t, 40, 4)),
-            ("soup (seed 7)", dirty::soup(v, t, 7)),
-            ("cut (seed 7)", dirty::cut(v, t, 40, 7)),
-            ("sampled 4x finer", dirty::subdivide(v, t)),
-        ] {
-            let s = skeleton(with(&m, mesh), contract::ProxyMode::Auto);
-            let b = s.report.body.as_ref().unwrap();
-            let facing = rig_geom::dot(b.forward, body.forward);
-            eprintln!("{name} {what}: {:?}, facing {facing:.3}", b.kind);
-            assert_eq!(b.kind, BodyKind::Biped, "{name} {what}");
-            assert!(facing >= 30f64.to_radians().cos(), "{name} {what}: facing {facing:.3}");
-        }
-    }
+    let bipeds = ["elephant.obj", "decimated_knight.off", "penguin.obj", "smpl_man.obj"];
+    variants_face_the_clean_way(&bipeds, BodyKind::Biped);
 }

@@ -241,7 +241,7 @@ const RESTART_MOVE: Real = 1e-5;
 /// leg's chain for each of three seeds), so a lost limb is looked for among collapses
 /// equally true to the contraction. The run that fits a biped or a quadruped best is
 /// kept, upright ones first (the earliest among equals; with the true positions in its
-/// frame); a hand does not count (the first run's fallback).
+/// frame); a run that fits a hand only when none fits a body.
 fn with_restarts(
     contracted: Contracted,
     options: &Options,
@@ -275,16 +275,20 @@ fn with_restarts(
         }
         let mut s = skeleton_of(c, options, flat, &mut |_, _| {})?;
         s.report.collapse_restarts = seed;
-        // A body, not a hand: a restart looks for the limbs the first run lost. A body
+        // A body first: a restart looks for the limbs the first run lost. A body
         // standing upright ranks above any lying another way (which `naming` accepts
         // only at a fit of 0.95 or more): a human whose torso's sheet collapsed askew
-        // may fit a quadruped on its belly fully, and a biped upright at 0.7.
-        let fit = s
-            .report
-            .body
-            .as_ref()
-            .filter(|b| matches!(b.kind, BodyKind::Biped | BodyKind::Quadruped))
-            .map(|b| b.confidence + if upright(b.up) { 1.0 } else { 0.0 });
+        // may fit a quadruped on its belly fully, and a biped upright at 0.7. A hand
+        // ranks below every body: kept only when no run fits one (hand_lowres sampled
+        // 4× finer lost a finger's chain in its first collapse; four of its six
+        // restarts fit its five fingers).
+        let fit = s.report.body.as_ref().and_then(|b| match b.kind {
+            BodyKind::Biped | BodyKind::Quadruped => {
+                Some(b.confidence + if upright(b.up) { 1.0 } else { 0.0 })
+            }
+            BodyKind::Hand => Some(b.confidence - 1.0),
+            _ => None,
+        });
         Ok(fit.map(|f| (f, s)))
     };
     // A full fit standing upright cannot be beaten, and among equals the earliest seed

@@ -585,3 +585,32 @@ fn dirty_bipeds_face_the_clean_way() {
     let bipeds = ["elephant.obj", "decimated_knight.off", "penguin.obj", "smpl_man.obj"];
     variants_face_the_clean_way(&bipeds, BodyKind::Biped);
 }
+
+/// A hand sampled 4× finer is still a hand: hand_lowres so lost a finger's chain in its
+/// first collapse (`other`), and a hand ranked with no body among the restarts, which
+/// kept none of them; now a restart that fits a hand is kept when none fits a body. Each
+/// of its five fingertips (`…4`) lies within 5 % of the diagonal of the clean hand's.
+#[test]
+fn a_hand_sampled_finer_is_still_a_hand() {
+    for name in ["hand_lowres.obj", "webxr_hand_left_bind.obj"] {
+        let Some(m) = clean(name) else { return };
+        let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+        let d = diag(&reference);
+        let s = skeleton(
+            with(&m, dirty::subdivide(&m.positions, &m.triangles)),
+            contract::ProxyMode::Auto,
+        );
+        let b = s.report.body.as_ref().unwrap();
+        eprintln!("{name} 4x: {:?}, {} restarts", b.kind, s.report.collapse_restarts);
+        assert_eq!(b.kind, BodyKind::Hand, "{name}");
+        let tips: Vec<&rig_ir::Joint> =
+            reference.joints.iter().filter(|j| j.name.ends_with('4')).collect();
+        assert_eq!(tips.len(), 5, "{name}: the clean hand's fingertips");
+        for tip in tips {
+            let mine = joint(&s, &tip.name).unwrap_or_else(|| panic!("{name}: no {}", tip.name));
+            let off = dist(mine.position, tip.position) / d;
+            eprintln!("{name} 4x: {} {off:.3} off", tip.name);
+            assert!(off <= 0.05, "{name}: {} {off:.3} of the diagonal off", tip.name);
+        }
+    }
+}

@@ -746,6 +746,22 @@ fn ground_leaves(tree: &Tree, up: Vec3, lo: Real, hi: Real) -> Vec<usize> {
     tree.leaves().into_iter().filter(|&k| dot(tree.pos[k], up) <= lo + 0.2 * (hi - lo)).collect()
 }
 
+/// Of `ground` leaves, the lowest of each foot: leaves joined by a path that stays in
+/// the lowest fifth of the height (`h`: the height as a fraction) are toes of one foot. A
+/// finely sampled foot may end in several leaves (smplx sampled 4× finer: its toes),
+/// which made more than four ground leaves, no biped, and a body lying on its belly.
+fn one_leaf_per_foot(tree: &Tree, mut ground: Vec<usize>, h: &dyn Fn(usize) -> Real) -> Vec<usize> {
+    ground.sort_by(|&a, &b| h(a).total_cmp(&h(b)).then(a.cmp(&b)));
+    let mut feet: Vec<usize> = Vec::new();
+    for leaf in ground {
+        let same_foot = |&f: &usize| tree.path(f, leaf).iter().all(|&k| h(k) <= 0.2);
+        if !feet.iter().any(same_foot) {
+            feet.push(leaf);
+        }
+    }
+    feet
+}
+
 fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -> Option<Body> {
     let (lo, hi) = extent(orig, up);
     let height = hi - lo;
@@ -753,7 +769,10 @@ fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -
         return None;
     }
     let h = |k: usize| (dot(tree.pos[k], up) - lo) / height;
-    let ground = ground_leaves(tree, up, lo, hi);
+    let mut ground = ground_leaves(tree, up, lo, hi);
+    if ground.len() > 4 {
+        ground = one_leaf_per_foot(tree, ground, &h);
+    }
     if !(2..=4).contains(&ground.len()) {
         return None;
     }

@@ -32,6 +32,8 @@ use std::collections::{BTreeSet, VecDeque};
 use rig_geom::{add, cross, dist, dot, norm, scale, sub, MirrorPlane, Real, Vec3};
 use rig_ir::{BodyKind, BodyReport, Joint, Normalization};
 
+use crate::embed::centroid;
+
 /// Which kind of body to name the skeleton as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum KindChoice {
@@ -910,19 +912,16 @@ fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -
                     let lean = dot(sub(tree.pos[top], tree.pos[chest]), fwd_axis);
                     // The head's vertices (all above the chest but the arms): ahead of
                     // the chest, face, snout or trunk.
-                    let (sum, n) = above.iter().flat_map(|&k| &tree.vertices[k]).fold(
-                        (0.0, 0usize),
-                        |(sum, n), &v| {
-                            (
-                                sum + dot(sub(tree.orig[v as usize], tree.pos[chest]), fwd_axis),
-                                n + 1,
-                            )
-                        },
-                    );
-                    let head = if n > 0 { sum / n as Real / height } else { 0.0 };
+                    let head = if above.iter().any(|&k| !tree.vertices[k].is_empty()) {
+                        let vs = above.iter().flat_map(|&k| &tree.vertices[k]);
+                        let c = centroid(vs.map(|&v| tree.orig[v as usize]));
+                        dot(sub(c, tree.pos[chest]), fwd_axis) / height
+                    } else {
+                        0.0
+                    };
                     let soles = [a, b]
                         .iter()
-                        .map(|&leaf| sole_ahead(tree, hips, leaf, up, fwd_axis))
+                        .map(|&leaf| sole_ahead(tree, hips, leaf, up, height, fwd_axis))
                         .sum::<Real>()
                         / height;
                     let sign = if soles.abs() > AHEAD {
@@ -987,13 +986,18 @@ fn classify_biped(tree: &Tree, orig: &[Vec3], up: Vec3, lateral: Option<Vec3>) -
 const AHEAD: Real = 0.01;
 
 /// How far (along `forward`) the sole of the leg from `hips` to `leaf` reaches ahead of
-/// its shin: the centroid of the leg's vertices at most 3 % of the body's height above its
+/// its shin: the centroid of the leg's vertices at most 3 % of the body's `height` above its
 /// lowest one, less that of those 8–16 % above it (0 when either is empty). A foot
 /// reaches forward of the ankle; the mesh says so whichever way the collapse left the
 /// foot's last bone.
-fn sole_ahead(tree: &Tree, hips: usize, leaf: usize, up: Vec3, forward: Vec3) -> Real {
-    let (lo, hi) = extent(tree.orig, up);
-    let height = hi - lo;
+fn sole_ahead(
+    tree: &Tree,
+    hips: usize,
+    leaf: usize,
+    up: Vec3,
+    height: Real,
+    forward: Vec3,
+) -> Real {
     let vs: Vec<Vec3> = beyond(tree, tree.path(hips, leaf)[1], hips)
         .into_iter()
         .flat_map(|k| &tree.vertices[k])

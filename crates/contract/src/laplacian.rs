@@ -265,25 +265,10 @@ mod tests {
 
     /// An octahedron with one vertex pulled out, and a far vertex joined by a joining edge.
     fn graph() -> MeshGraph {
-        let positions = vec![
-            [1.0, 0.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [0.0, 1.3, 0.0],
-            [0.0, -1.0, 0.0],
-            [0.0, 0.0, 1.0],
-            [0.2, 0.1, -1.0],
-            [3.0, 0.0, 0.0],
-        ];
-        let triangles = vec![
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ];
+        let (mut positions, triangles) = test_data::shapes::octahedron();
+        positions[2][1] = 1.3;
+        positions[5] = [0.2, 0.1, -1.0];
+        positions.push([3.0, 0.0, 0.0]);
         let mut edges: Vec<GraphEdge> = Vec::new();
         for t in &triangles {
             for k in 0..3 {

@@ -219,6 +219,8 @@ fn finish(
     n_source: usize,
     options: &Options,
 ) -> Result<MeshGraph, Error> {
+    let (unique, triangles, vertex_of_source) =
+        drop_unreferenced(unique, triangles, vertex_of_source);
     // 4. Normalise.
     let wbox = Aabb::of_points(&unique);
     let wdiag = wbox.diagonal();
@@ -283,6 +285,44 @@ fn finish(
     Ok(graph)
 }
 
+/// The welded mesh without the vertices no triangle uses (left over from deleted faces,
+/// or by the welds and drops above): the source vertices welded into one follow the
+/// nearest vertex that is kept. Kept, such a vertex became a part of its own, joined to
+/// the mesh by an edge, that the contraction leaves where it is: a one-vertex limb
+/// (a cat with holes read from OFF got two) — and a stray one far away widened the
+/// normalisation. Nothing changes (not even the numbering) when every vertex is used.
+fn drop_unreferenced(
+    unique: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    vertex_of_source: Vec<u32>,
+) -> (Vec<Vec3>, Vec<[u32; 3]>, Vec<u32>) {
+    let mut used = vec![false; unique.len()];
+    for t in &triangles {
+        for &v in t {
+            used[v as usize] = true;
+        }
+    }
+    if !used.contains(&false) || !used.contains(&true) {
+        return (unique, triangles, vertex_of_source);
+    }
+    let mut new_id = vec![u32::MAX; unique.len()];
+    let mut kept = Vec::new();
+    for (v, _) in used.iter().enumerate().filter(|(_, &u)| u) {
+        new_id[v] = kept.len() as u32;
+        kept.push(v as u32);
+    }
+    let tree = rig_geom::KdTree::with_subset(&unique, kept.clone());
+    for v in (0..unique.len()).filter(|&v| !used[v]) {
+        if let Some((near, _)) = tree.nearest(unique[v]) {
+            new_id[v] = new_id[near as usize];
+        }
+    }
+    let positions = kept.iter().map(|&v| unique[v as usize]).collect();
+    let triangles = triangles.into_iter().map(|t| t.map(|v| new_id[v as usize])).collect();
+    let vertex_of_source = vertex_of_source.into_iter().map(|v| new_id[v as usize]).collect();
+    (positions, triangles, vertex_of_source)
+}
+
 /// `triangles` without those with a repeated corner and without repeats of an earlier
 /// one (any order of corners), counted in `report`.
 fn proper_triangles(
@@ -328,4 +368,42 @@ pub fn check_options(o: &Options) -> Result<(), Error> {
         return bad("spurious-global-ratio", o.spurious_global_ratio, "must be greater than 1");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn octahedron() -> SourceMesh {
+        let (positions, triangles) = test_data::shapes::octahedron();
+        SourceMesh { name: "octahedron".into(), positions, triangles, ..Default::default() }
+    }
+
+    /// Vertices no triangle uses — one inside near a corner, one far away — are not in
+    /// the welded mesh: no joining edge to them, the normalisation of the octahedron
+    /// alone, and their source vertices follow the nearest kept vertex.
+    #[test]
+    fn unreferenced_vertices_are_dropped_and_follow_their_nearest_vertex() {
+        let clean = run(octahedron(), &Options::default()).unwrap();
+        let mut m = octahedron();
+        m.positions.insert(2, [0.0, 0.0, 0.9]);
+        m.positions.push([40.0, 0.0, 0.0]);
+        for t in &mut m.triangles {
+            for v in t {
+                *v += u32::from(*v >= 2);
+            }
+        }
+        let g = run(m, &Options::default()).unwrap();
+        assert_eq!(g.report.exact.unreferenced_vertices, 2);
+        assert_eq!(g.report.repaired.unreferenced_vertices, 0);
+        assert_eq!(g.welded.positions, clean.welded.positions);
+        assert_eq!(g.welded.triangles, clean.welded.triangles);
+        assert_eq!(g.normalization, clean.normalization);
+        assert_eq!(g.report.joining_edges_added, 0);
+        assert!(g.edges.iter().all(|e| e.kind == EdgeKind::Mesh));
+        // Source 2 (inside, near +z) follows welded vertex 4 (+z); source 7 (far out on
+        // +x) follows welded vertex 0 (+x); the others keep theirs.
+        assert_eq!(g.welded.vertex_of_source, vec![0, 1, 4, 2, 3, 4, 5, 0]);
+        rig_ir::Validate::validate(&g).unwrap();
+    }
 }

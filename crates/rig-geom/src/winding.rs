@@ -161,28 +161,7 @@ fn solid_angle(a: Vec3, b: Vec3, c: Vec3) -> Real {
 mod tests {
     use super::*;
 
-    /// An outward-oriented octahedron of radius 1 about the origin.
-    fn octahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let v = vec![
-            [1.0, 0.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, -1.0, 0.0],
-            [0.0, 0.0, 1.0],
-            [0.0, 0.0, -1.0],
-        ];
-        let t = vec![
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ];
-        (v, t)
-    }
+    use test_data::shapes::octahedron;
 
     #[test]
     fn one_inside_zero_outside_half_on_an_open_side() {

@@ -239,15 +239,14 @@ fn farthest(from: &[Vec3], to: &[Vec3]) -> Real {
 
 /// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes, as
 /// mesh-graph repairs them (the first two welded back together, the holes filled): each
-/// is a quadruped, contracted as it is, every leaf of the clean cat's skeleton with one
-/// within 8 % of the diagonal, its head and its tail reaching where the clean cat's do
-/// (within 5 %); the soup and the cut have just those six leaves, each within 3 % of a
-/// clean one (measured 1.7 % and 2.9 %; the soup was named facing its tail, its paws
-/// 3.3 % off, until the head was told by the thickness halfway along each end). The cut is the
-/// clean cat again but for its copies' 1e-6 moves, which were enough to lose a front
-/// leg's chain (`other`) until a skeleton fitting no body was collapsed again (4
-/// restarts); the holed cat's restart fits with three more branches and a front paw 7.1 %
-/// off (docs/limitations.md).
+/// is a quadruped, contracted as it is, with just the clean cat's six leaves, each within
+/// 3 % of the diagonal of a clean one (measured 1.7 %, 2.9 % and 1.7 %), its head and its
+/// tail reaching where the clean cat's do (within 5 %). (The soup was named facing its
+/// tail, its paws 3.3 % off, until the head was told by the thickness halfway along each
+/// end.) The cut is the clean cat again but for its copies' 1e-6 moves, which were enough
+/// to lose a front leg's chain (`other`) until a skeleton fitting no body was collapsed
+/// again (4 restarts). The holed cat had three more leaves and a front paw 7.1 % off
+/// until the vertices its holes left unused were dropped (one was a one-vertex limb).
 #[test]
 fn dirty_cats_repaired_keep_the_clean_cats_limbs() {
     let Some(m) = clean("cat_lowres.obj") else { return };
@@ -280,10 +279,52 @@ fn dirty_cats_repaired_keep_the_clean_cats_limbs() {
             eprintln!("cat {what} (repaired): {from}'s reach {off:.3} off");
             assert!(off <= tolerance, "{what}: {from} reaches {off:.3} of the diagonal off");
         }
-        assert!(miss <= 0.08, "{what}: a clean leaf {miss:.3} of the diagonal from any");
-        if what != "holes" {
-            assert_eq!(tips.len(), clean_tips.len(), "{what}");
-            assert!(extra <= 0.03, "{what}: a leaf {extra:.3} of the diagonal from any");
+        assert_eq!(tips.len(), clean_tips.len(), "{what}");
+        assert!(miss <= 0.03, "{what}: a clean leaf {miss:.3} of the diagonal from any");
+        assert!(extra <= 0.03, "{what}: a leaf {extra:.3} of the diagonal from any");
+    }
+}
+
+/// The cat with 5 % of its triangles punched out in small holes, ten seeds, as mesh-graph
+/// repairs it: every copy is a quadruped with the clean cat's six limbs — four feet, the
+/// tail and the head — each within 8 % of the diagonal of the clean one's (measured:
+/// feet at most 1 %, the tail 2 %, the front paws 7 %), the head's end within 16 % (it
+/// ends at the crown in four seeds, at the nose in the clean cat: 14 % apart). Before the
+/// vertices the holes left unused were dropped, each became a part of its own, joined by
+/// an edge and left where it was by the contraction: four seeds had 5, 7, 7 and 9 leaves.
+#[test]
+fn holed_cats_keep_the_clean_cats_six_limbs() {
+    let Some(m) = clean("cat_lowres.obj") else { return };
+    let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+    let d = diag(&reference);
+    let children = rig_ir::children_of(&reference.joints);
+    let clean_leaves: Vec<&rig_ir::Joint> = reference
+        .joints
+        .iter()
+        .zip(&children)
+        .filter(|(_, c)| c.is_empty())
+        .map(|(j, _)| j)
+        .collect();
+    assert_eq!(clean_leaves.len(), 6);
+    for seed in 1..=10 {
+        let s = skeleton(
+            with(&m, dirty::holes(&m.positions, &m.triangles, 0.05, seed)),
+            contract::ProxyMode::Auto,
+        );
+        let body = s.report.body.as_ref().unwrap();
+        let tips = leaves(&s);
+        eprintln!(
+            "cat holes seed {seed}: {:?} fit {:.2}, {} leaves",
+            body.kind,
+            body.confidence,
+            tips.len()
+        );
+        assert_eq!(body.kind, BodyKind::Quadruped, "seed {seed}");
+        assert_eq!(tips.len(), 6, "seed {seed}: {} leaves", tips.len());
+        for j in &clean_leaves {
+            let off = tips.iter().map(|p| dist(*p, j.position)).fold(Real::INFINITY, Real::min) / d;
+            let tolerance = if j.name == "HeadTop_End" { 0.16 } else { 0.08 };
+            assert!(off <= tolerance, "seed {seed}: {}'s nearest leaf {off:.3} off", j.name);
         }
     }
 }
@@ -504,15 +545,16 @@ fn a_huge_polygon_and_a_random_soup_rig_in_a_few_joints() {
     assert!(s.joints.len() <= 40, "{} joints", s.joints.len());
 }
 
-/// The armadillo stands on +y (its `other` skeleton as it is: its hands reach below its
-/// knees). With 5 % of its triangles punched out (filled again by mesh-graph now; before,
-/// contracted through the watertight proxy) its skeleton once fitted an upside-down biped
-/// (up −y, fit 0.53) or one lying on its back (−z, 0.91, seed 9): a mesh is not taken to
-/// be modelled upside down or on its side unless the body fits fully that way. Every
-/// variant is either unnamed or has its up axis +y or +z (measured: five unnamed, four
-/// bipeds standing on +y at 0.67–0.83).
+/// The armadillo stands on +y (a biped after restarts of its collapse; its first
+/// skeleton fits nothing, its hands reaching below its knees). With 5 % of its triangles
+/// punched out (filled again by mesh-graph now; before, contracted through the watertight
+/// proxy) its skeleton once fitted an upside-down biped (up −y, fit 0.53) or one lying on
+/// its back (−z, 0.91, seed 9): a mesh is not taken to be modelled upside down or on its
+/// side unless the body fits fully that way. Every variant is a biped standing on +y
+/// (measured: fit 0.70–1.00; while the vertices its holes left unused were kept as
+/// one-vertex parts, five were unnamed).
 #[test]
-fn a_holed_armadillo_is_not_named_upside_down() {
+fn a_holed_armadillo_is_a_biped_standing_on_y() {
     let Some(m) = clean("armadillo_29k.obj") else { return };
     for seed in 1..=9 {
         let s = skeleton(
@@ -524,15 +566,8 @@ fn a_holed_armadillo_is_not_named_upside_down() {
             "armadillo holes seed {seed}: {:?} fit {:.2} up {:?}",
             body.kind, body.confidence, body.up
         );
-        if matches!(body.kind, BodyKind::Biped | BodyKind::Quadruped) {
-            let up = body.up;
-            assert!(
-                up[1] > 0.99 || up[2] > 0.99,
-                "seed {seed}: a {:?} with up {up:?} (fit {:.2})",
-                body.kind,
-                body.confidence
-            );
-        }
+        assert_eq!(body.kind, BodyKind::Biped, "seed {seed}");
+        assert!(body.up[1] > 0.99, "seed {seed}: up {:?} (fit {:.2})", body.up, body.confidence);
     }
 }
 

@@ -5,6 +5,7 @@
 //! need it fail instead of skipping.
 
 pub mod dirty;
+pub mod shapes;
 
 use std::path::{Path, PathBuf};
 

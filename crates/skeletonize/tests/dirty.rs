@@ -436,15 +436,16 @@ fn hands_keep_five_fingers_through_the_proxy() {
 }
 
 /// wuson's 51 parts (tuft strands, horns, a separate belly piece) become one solid: a
-/// quadruped with four named legs, one tree, every joint inside the proxy, every generic
-/// end joint standing for some of the user's vertices. The flat
-/// alligator cut-out is inflated into a pillow: both its legs get a chain of their own
-/// (before: no legs), reaching the bottom fifth of its height. simpleskin's flat strip has
+/// quadruped with four named legs, one tree, every joint inside the proxy and inside (or
+/// on) wuson's own parts, every generic end joint standing for some of the user's
+/// vertices. The flat alligator cut-out is inflated into a pillow: both its legs get a
+/// chain of their own (before: no legs), reaching the bottom fifth of its height, and
+/// every joint lies on the cut-out. simpleskin's flat strip has
 /// a convex outline and is contracted as it is.
 #[test]
 fn wuson_is_one_animal_and_the_alligator_gets_its_legs() {
     let (Some(w), Some(a)) = (clean("wuson.obj"), clean("alligator.obj")) else { return };
-    let s = skeleton(w, contract::ProxyMode::Auto);
+    let s = skeleton(w.clone(), contract::ProxyMode::Auto);
     assert!(on_watertight_proxy(&s));
     assert_eq!(s.report.body.as_ref().unwrap().kind, BodyKind::Quadruped);
     for leg in ["LeftUpLeg", "RightUpLeg", "LeftArm", "RightArm"] {
@@ -452,6 +453,30 @@ fn wuson_is_one_animal_and_the_alligator_gets_its_legs() {
     }
     assert!(s.report.loops_cut.is_empty());
     assert_eq!(joints_outside_proxy(&s), 0);
+    // And inside wuson's own parts by their winding number, or on their surface (within
+    // 0.5 % of the diagonal of a triangle): the scorer's ray parity calls Tail2 outside,
+    // where three overlapping parts give a winding number of 3.3. (With the weld off, a
+    // spur under the chest ends on the belly's surface: winding number 0.49, 1e-5 of the
+    // diagonal from it.)
+    let winding = rig_geom::WindingNumber::new(&w.positions, &w.triangles);
+    let mut stack = Vec::new();
+    for j in &s.joints {
+        let n = winding.at(j.position, &mut stack);
+        let off = w
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| w.positions[v as usize]);
+                dist(j.position, rig_geom::closest_on_triangle(j.position, a, b, c))
+            })
+            .fold(Real::INFINITY, Real::min)
+            / diag(&s);
+        assert!(
+            n >= 0.5 || off <= 0.005,
+            "wuson: {} outside its parts (winding number {n:.2}, {off:.4} from the surface)",
+            j.name
+        );
+    }
     // No generic end joint stands for (almost) none of the user's vertices: the proxy's
     // skeleton had four spokes from the hips and a chain under the belly holding 0 or 1 of
     // wuson's 2,110 vertices; they merge into their parents, and the regions, the vertices'
@@ -474,8 +499,27 @@ fn wuson_is_one_animal_and_the_alligator_gets_its_legs() {
     }
 
     let bbox = rig_geom::Aabb::of_points(&a.positions);
-    let s = skeleton(a, contract::ProxyMode::Auto);
+    let s = skeleton(a.clone(), contract::ProxyMode::Auto);
     assert!(on_watertight_proxy(&s), "the alligator is inflated");
+    // A flat cut-out holds nothing (the scorer calls every joint outside): every joint
+    // lies in its plane (z = 0) and on one of its triangles.
+    let on_a_triangle = |p: Vec3| {
+        a.triangles.iter().any(|t| {
+            let [u, v, w] = t.map(|i| a.positions[i as usize]);
+            let side =
+                |a: Vec3, b: Vec3| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+            let (x, y, z) = (side(u, v), side(v, w), side(w, u));
+            (x >= 0.0 && y >= 0.0 && z >= 0.0) || (x <= 0.0 && y <= 0.0 && z <= 0.0)
+        })
+    };
+    for j in &s.joints {
+        assert!(
+            j.position[2].abs() <= 1e-9 * bbox.diagonal(),
+            "alligator: {} off the plane",
+            j.name
+        );
+        assert!(on_a_triangle(j.position), "alligator: {} outside the outline", j.name);
+    }
     let low = bbox.min[1] + 0.2 * (bbox.max[1] - bbox.min[1]);
     let children = rig_ir::children_of(&s.joints);
     let feet: Vec<usize> = (0..s.joints.len())

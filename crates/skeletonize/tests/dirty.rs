@@ -239,9 +239,10 @@ fn farthest(from: &[Vec3], to: &[Vec3]) -> Real {
 
 /// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes, as
 /// mesh-graph repairs them (the first two welded back together, the holes filled): each
-/// is a quadruped, contracted as it is, with just the clean cat's six leaves, each within
-/// 3 % of the diagonal of a clean one (measured 1.7 %, 2.9 % and 1.7 %), its head and its
-/// tail reaching where the clean cat's do (within 5 %). (The soup was named facing its
+/// is a quadruped, contracted as it is, without a loop cut, with just the clean cat's six
+/// leaves, each within 3 % of the diagonal of a clean one (measured 1.7 %, 2.9 % and
+/// 1.7 %), its head and its tail reaching where the clean cat's do (within 5 %). (The
+/// soup was named facing its
 /// tail, its paws 3.3 % off, until the head was told by the thickness halfway along each
 /// end.) The cut is the clean cat again but for its copies' 1e-6 moves, which were enough
 /// to lose a front leg's chain (`other`) until a skeleton fitting no body was collapsed
@@ -272,6 +273,7 @@ fn dirty_cats_repaired_keep_the_clean_cats_limbs() {
             s.report.collapse_restarts
         );
         assert_eq!(body.kind, BodyKind::Quadruped, "{what}");
+        assert!(s.report.loops_cut.is_empty(), "{what}: {} loops cut", s.report.loops_cut.len());
         // Named facing the same way: the head where the clean cat's is, the tail's end
         // where its tail ends (the soup was once named facing its tail).
         for (from, tolerance) in [("Head", 0.05), ("Tail1", 0.05)] {
@@ -321,6 +323,11 @@ fn holed_cats_keep_the_clean_cats_six_limbs() {
         );
         assert_eq!(body.kind, BodyKind::Quadruped, "seed {seed}");
         assert_eq!(tips.len(), 6, "seed {seed}: {} leaves", tips.len());
+        assert!(
+            s.report.loops_cut.is_empty(),
+            "seed {seed}: {} loops cut",
+            s.report.loops_cut.len()
+        );
         for j in &clean_leaves {
             let off = tips.iter().map(|p| dist(*p, j.position)).fold(Real::INFINITY, Real::min) / d;
             let tolerance = if j.name == "HeadTop_End" { 0.16 } else { 0.08 };

@@ -5,7 +5,8 @@
 //! assembled per face with the robustness rules of DESIGN 3.2: cosines clamped to ±0.999,
 //! each cotangent ≥ 0, faces of (near) zero area skipped, and a row whose weights are not
 //! finite or vanish falls back to uniform weights. Joining edges always weigh 1, so
-//! separate parts contract together; spurious edges removed by `mesh-graph` weigh 0.
+//! separate parts contract together — but small separate pieces, whose joining edges are
+//! left out ([`detached_vertices`]); spurious edges removed by `mesh-graph` weigh 0.
 //! Because of fallback rows L need not be symmetric; `A` is symmetric positive definite
 //! whenever every `W_H,i > 0`.
 //!
@@ -41,8 +42,9 @@ pub(crate) struct System {
 impl System {
     pub(crate) fn new(g: &MeshGraph) -> System {
         let n = g.welded.positions.len();
+        let edges = attached_edges(g);
         let mut start = vec![0u32; n + 1];
-        for e in &g.edges {
+        for e in &edges {
             start[e.a as usize + 1] += 1;
             start[e.b as usize + 1] += 1;
         }
@@ -53,13 +55,13 @@ impl System {
         let mut nbr = vec![0u32; start[n] as usize];
         let mut joining = vec![false; nbr.len()];
         // Each edge goes into both rows; rows are sorted afterwards.
-        for e in &g.edges {
+        for e in &edges {
             let k = fill[e.a as usize] as usize;
             nbr[k] = e.b;
             joining[k] = e.kind == EdgeKind::Joining;
             fill[e.a as usize] += 1;
         }
-        for e in &g.edges {
+        for e in &edges {
             let k = fill[e.b as usize] as usize;
             nbr[k] = e.a;
             joining[k] = e.kind == EdgeKind::Joining;
@@ -256,6 +258,44 @@ impl System {
             })
             .collect()
     }
+}
+
+/// Which welded vertices belong to small separate pieces (a stray triangle, an eye, a
+/// button: `rig_geom::small_pieces`); empty when there are none. Such a piece contracts
+/// on its own, apart from the body: no joining edge, no part in the body's medial balls,
+/// inside test or volume; the skeleton gives it no joint (it follows the body joint
+/// nearest it).
+pub(crate) fn detached_vertices(g: &MeshGraph) -> Vec<bool> {
+    if g.report.repaired.components < 2 {
+        return Vec::new();
+    }
+    let pieces = rig_geom::small_pieces(&g.welded.positions, &g.welded.triangles);
+    if pieces.is_empty() {
+        return Vec::new();
+    }
+    let mut detached = vec![false; g.welded.positions.len()];
+    for v in pieces.into_iter().flatten() {
+        detached[v as usize] = true;
+    }
+    detached
+}
+
+/// The graph's edges but the joining edges of small separate pieces: joined, a piece
+/// pulled the body vertex it hung from out towards it, and that spike became a limb
+/// (smpl_man with one stray triangle in front of its chest got a pair of them, made
+/// mirror images).
+fn attached_edges(g: &MeshGraph) -> Vec<rig_ir::GraphEdge> {
+    let detached = detached_vertices(g);
+    if detached.is_empty() {
+        return g.edges.clone();
+    }
+    g.edges
+        .iter()
+        .filter(|e| {
+            e.kind != EdgeKind::Joining || !(detached[e.a as usize] || detached[e.b as usize])
+        })
+        .copied()
+        .collect()
 }
 
 #[cfg(test)]

@@ -353,15 +353,31 @@ fn contract_graph(
     let face_area = |v: &[Vec3], t: &[u32; 3]| {
         rig_geom::triangle_area(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize])
     };
-    let area0: Real = tris.iter().map(|t| face_area(&v0, t)).sum();
-    let mean_area = area0 / tris.len() as Real;
+    // The body: the triangles but those of small separate pieces, which contract on
+    // their own (a stray triangle's boundary does not open the body, its vertices do not
+    // stop the body's medial balls, it does not flip the body's inside test).
+    let detached = laplacian::detached_vertices(graph);
+    let body_tris: std::borrow::Cow<'_, [[u32; 3]]> = if detached.is_empty() {
+        tris.into()
+    } else {
+        tris.iter().filter(|t| !detached[t[0] as usize]).copied().collect::<Vec<_>>().into()
+    };
+    let body_boundary = if detached.is_empty() {
+        graph.report.repaired.boundary_edges
+    } else {
+        mesh_graph::topology_counts(n, &body_tris).boundary_edges
+    };
+    let area0: Real = body_tris.iter().map(|t| face_area(&v0, t)).sum();
+    let mean_area = area0 / body_tris.len().max(1) as Real;
+    let body_vertices = (n - detached.iter().filter(|&&d| d).count()).max(1);
     if !(mean_area > 0.0) || !mean_area.is_finite() {
         return Err(Error::NoArea);
     }
     let area_eps = 1e-10 * mean_area;
-    let signed_vol0 = volume(&v0, tris);
+    let closed = closed || body_boundary == 0;
+    let signed_vol0 = volume(&v0, &body_tris);
     let vol0 = signed_vol0.abs();
-    let by_volume = graph.report.repaired.boundary_edges == 0 && vol0 > 1e-9;
+    let by_volume = body_boundary == 0 && vol0 > 1e-9;
     let ring0 = ring_areas(&v0, tris, n);
 
     let params = ContractParams {
@@ -383,14 +399,15 @@ fn contract_graph(
         // Normals point outward for a positively oriented closed mesh.
         let sign = if signed_vol0 < 0.0 { -1.0 } else { 1.0 };
         let t = Instant::now();
-        let mut m =
-            medial::medial_points(&v0, tris, sign, &mut |f| progress(Event::MedialPoints(f)));
+        let mut m = medial::medial_points(&v0, tris, &detached, sign, &mut |f| {
+            progress(Event::MedialPoints(f))
+        });
         phases.medial = t.elapsed();
         if closed {
             // A medial point outside a closed surface comes from a bad normal (folds,
             // non-manifold spots): such a vertex gets no medial target.
             let t = Instant::now();
-            let tester = rig_geom::InsideTester::new(&v0, tris);
+            let tester = rig_geom::InsideTester::new(&v0, &body_tris);
             let outside = rig_geom::par::map(m.len(), &|i| !tester.contains(m[i]));
             for ((mi, &p), out) in m.iter_mut().zip(&v0).zip(outside) {
                 if out {
@@ -500,10 +517,13 @@ fn contract_graph(
                 break;
             }
         };
-        let area: Real = tris.iter().map(|t| face_area(&next, t)).sum();
-        let vol = volume(&next, tris).abs();
-        let mean_step =
-            v.iter().zip(&next).map(|(a, b)| rig_geom::dist(*a, *b)).sum::<Real>() / n as Real;
+        let area: Real = body_tris.iter().map(|t| face_area(&next, t)).sum();
+        let vol = volume(&next, &body_tris).abs();
+        let mean_step = (0..n)
+            .filter(|&i| detached.is_empty() || !detached[i])
+            .map(|i| rig_geom::dist(v[i], next[i]))
+            .sum::<Real>()
+            / body_vertices as Real;
         let lap = sys.apply_norms(&next);
         let laplacian_rms = (lap.iter().map(|x| x * x).sum::<Real>() / n as Real).sqrt();
         let s = IterationStats {

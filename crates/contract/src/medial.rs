@@ -15,22 +15,29 @@ use rig_geom::{dot, norm, sub, KdTree, Real, Vec3};
 const SEPARATION_COS: Real = 0.9659258262890683;
 
 /// The medial point of every vertex (normalised units); the vertex itself where the
-/// normal is undefined. `sign` flips normals (for inward-oriented meshes).
-/// `progress` hears the fraction of vertices done.
+/// normal is undefined and for the `detached` ones (small separate pieces, which neither
+/// get a medial ball nor stop the others'; empty: none). `sign` flips normals (for
+/// inward-oriented meshes). `progress` hears the fraction of vertices done.
 pub(crate) fn medial_points(
     v: &[Vec3],
     tris: &[[u32; 3]],
+    detached: &[bool],
     sign: Real,
     progress: &mut dyn FnMut(f64),
 ) -> Vec<Vec3> {
     let normals = rig_geom::vertex_normals(v, tris);
-    let tree = KdTree::new(v);
+    let off = |i: usize| detached.get(i).copied().unwrap_or(false);
+    let tree = if detached.is_empty() {
+        KdTree::new(v)
+    } else {
+        KdTree::with_subset(v, (0..v.len() as u32).filter(|&i| !off(i as usize)).collect())
+    };
     // No medial ball is larger than the bounding box.
     let r0 = rig_geom::Aabb::of_points(v).diagonal();
     let ball = |i: usize| -> Vec3 {
         let (p, n0) = (v[i], normals[i]);
         let n = [n0[0] * sign, n0[1] * sign, n0[2] * sign];
-        if norm(n) == 0.0 {
+        if norm(n) == 0.0 || off(i) {
             return p;
         }
         let mut r = r0;
@@ -100,7 +107,7 @@ mod tests {
     fn sphere_medial_points_approach_the_centre() {
         let error = |rings, segs| {
             let (v, t) = sphere(rings, segs);
-            let m = medial_points(&v, &t, 1.0, &mut |_| {});
+            let m = medial_points(&v, &t, &[], 1.0, &mut |_| {});
             let max = m.iter().map(|p| norm(*p)).fold(0.0, f64::max);
             let mean = m.iter().map(|p| norm(*p)).sum::<f64>() / m.len() as f64;
             (mean, max)
@@ -118,7 +125,7 @@ mod tests {
         for p in &mut v {
             p[2] *= 0.3;
         }
-        let m = medial_points(&v, &t, 1.0, &mut |_| {});
+        let m = medial_points(&v, &t, &[], 1.0, &mut |_| {});
         let tester = rig_geom::InsideTester::new(&v, &t);
         let inside = m.iter().filter(|p| tester.contains(**p)).count();
         assert!(inside as f64 >= 0.95 * m.len() as f64, "{inside} of {}", m.len());

@@ -5,7 +5,8 @@
 //! clean. Thresholds by measurement on the dev set: every clean dev mesh stays as it is —
 //! the open wrist of `hand_lowres` (boundary 0.59 × the diagonal), `smplx`'s two eyeballs
 //! and their 32 boundary edges, the horse's one non-manifold edge — while `wuson` (51
-//! parts, boundary 6.7 ×, 14 non-manifold edges; 20 parts after the repairs) and
+//! parts, 50 of them small pieces, which count for neither the parts nor the boundary;
+//! boundary 2.7 × without them; 14 non-manifold edges) and
 //! `alligator` (boundary 2.8 ×) qualify; synthetic soups, hole-punched and cut versions of
 //! the cat qualify and are repaired into closed meshes.
 
@@ -14,7 +15,7 @@ use rig_ir::MeshGraph;
 /// Boundary longer than this many bounding-box diagonals: holes everywhere or a torn,
 /// open surface.
 pub const MAX_BOUNDARY: f64 = 1.0;
-/// More separate parts than this.
+/// More separate parts than this, small pieces (`rig_geom::small_pieces`) aside.
 pub const MAX_PARTS: u64 = 8;
 /// More non-manifold edges than this.
 pub const MAX_NONMANIFOLD: u64 = 8;
@@ -39,8 +40,16 @@ pub fn watertight_reason(g: &MeshGraph) -> Option<String> {
     if r.components >= 16 && r.components * 8 > tris {
         return Some(format!("a triangle soup ({} pieces of {tris} triangles)", r.components));
     }
-    if r.components > MAX_PARTS {
-        return Some(format!("{} separate parts", r.components));
+    // Small pieces (debris, buttons, eyes) do not count, as parts or for their boundary:
+    // each contracts on its own and follows the body joint nearest it, and the proxy
+    // would melt a body's fingers for them.
+    let pieces = match r.components {
+        0 | 1 => Vec::new(),
+        _ => rig_geom::small_pieces(&g.welded.positions, &g.welded.triangles),
+    };
+    let parts = r.components - pieces.len() as u64;
+    if parts > MAX_PARTS {
+        return Some(format!("{parts} separate parts"));
     }
     if r.nonmanifold_edges > MAX_NONMANIFOLD {
         return Some(format!("{} non-manifold edges", r.nonmanifold_edges));
@@ -51,8 +60,14 @@ pub fn watertight_reason(g: &MeshGraph) -> Option<String> {
         }
     }
     if r.boundary_edges > 0 {
+        let mut in_piece = vec![false; g.welded.positions.len()];
+        for &v in pieces.iter().flatten() {
+            in_piece[v as usize] = true;
+        }
+        let body: Vec<[u32; 3]> =
+            g.welded.triangles.iter().filter(|t| !in_piece[t[0] as usize]).copied().collect();
         // Normalised coordinates: the diagonal is 1.
-        let length = rig_geom::boundary_length(&g.welded.positions, &g.welded.triangles);
+        let length = rig_geom::boundary_length(&g.welded.positions, &body);
         if length > MAX_BOUNDARY {
             return Some(format!(
                 "open: {} boundary edges, {length:.1} × the diagonal long",

@@ -485,7 +485,6 @@ fn skeleton_of(
 
     // 3. Embedding on the original surface; 4. region volumes.
     let area = embed::vertex_areas(orig, tris);
-    let inside = encloses(&contracted).then(|| InsideTester::new(orig, tris));
     // Small separate pieces (eyes, teeth, a tuft's strands) give no joint of their own.
     let pieces = match g.report.repaired.components {
         1 => Vec::new(),
@@ -495,6 +494,13 @@ fn skeleton_of(
     for &v in pieces.iter().flatten() {
         in_piece[v as usize] = true;
     }
+    // Inside the body: a stray triangle, open, would flip the parity of the rays through it.
+    let body_tris: Vec<[u32; 3]> = match pieces.is_empty() {
+        true => Vec::new(),
+        false => tris.iter().filter(|t| !in_piece[t[0] as usize]).copied().collect(),
+    };
+    let inside = encloses(&contracted)
+        .then(|| InsideTester::new(orig, if pieces.is_empty() { tris } else { &body_tris }));
     let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref(), in_piece: &in_piece };
     let (centre, moved): (Vec<Vec3>, Vec<bool>) =
         curve.members.iter().map(|ms| surface.place(ms)).unzip();

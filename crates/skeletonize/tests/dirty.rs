@@ -336,6 +336,57 @@ fn holed_cats_keep_the_clean_cats_six_limbs() {
     }
 }
 
+/// smpl_man with 1, 5, 20 and 100 stray triangles (1 % of the diagonal across, anywhere
+/// in its box: a scan's floating debris) is contracted as it is — the debris are small
+/// pieces, which neither make it dirty nor pull on it, stop its medial balls, flip its
+/// inside test or open it — and keeps the clean skeleton's 13 leaves, each within 3 % of
+/// the diagonal of a clean one (measured 0–0.9 %); every debris vertex follows a body
+/// joint. Before, one stray triangle in front of the chest pulled out the vertex it was
+/// joined to, and the spike became a pair of extra leaves (made mirror images); 20 of them
+/// were too many parts, 100 too long a boundary: both went through the proxy, which
+/// melted its fingers (5 and 9 leaves).
+#[test]
+fn stray_triangles_leave_a_human_as_it_was() {
+    let Some(m) = clean("smpl_man.obj") else { return };
+    let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+    let d = diag(&reference);
+    let clean_tips = leaves(&reference);
+    let bbox = rig_geom::Aabb::of_points(&m.positions);
+    for count in [1, 5, 20, 100] {
+        let mut rng = dirty::Rng::new(count as u64);
+        let (mut v, mut t) = (m.positions.clone(), m.triangles.clone());
+        for _ in 0..count {
+            let c: Vec3 =
+                std::array::from_fn(|k| bbox.min[k] + rng.unit() * (bbox.max[k] - bbox.min[k]));
+            let base = v.len() as u32;
+            for _ in 0..3 {
+                v.push(std::array::from_fn(|k| c[k] + 0.01 * d * (rng.unit() - 0.5)));
+            }
+            t.push([base, base + 1, base + 2]);
+        }
+        let s = skeleton(with(&m, (v, t)), contract::ProxyMode::Auto);
+        assert!(
+            s.contracted.proxy.is_none(),
+            "{count} strays: {:?}",
+            s.contracted.graph.report.dirty
+        );
+        assert_eq!(s.report.small_pieces.len(), count, "{count} strays");
+        let body = s.report.body.as_ref().unwrap();
+        assert_eq!(body.kind, BodyKind::Biped, "{count} strays");
+        let tips = leaves(&s);
+        let (miss, extra) = (farthest(&clean_tips, &tips) / d, farthest(&tips, &clean_tips) / d);
+        eprintln!("smpl_man + {count} strays: {} leaves, {miss:.3} / {extra:.3}", tips.len());
+        assert_eq!(tips.len(), clean_tips.len(), "{count} strays");
+        assert!(miss <= 0.03 && extra <= 0.03, "{count} strays: {miss:.3} / {extra:.3}");
+        let stray = m.positions.len() as u32..;
+        for joint in &s.joints {
+            let strays_only =
+                !joint.vertices.is_empty() && joint.vertices.iter().all(|v| stray.contains(v));
+            assert!(!strays_only, "{count} strays: {} stands for strays only", joint.name);
+        }
+    }
+}
+
 /// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes, forced
 /// through the proxy (by default mesh-graph welds the first two back together and fills
 /// the holes): each gives one tree without loops, every joint inside the proxy,

@@ -374,7 +374,8 @@ fn contract_graph(
         return Err(Error::NoArea);
     }
     let area_eps = 1e-10 * mean_area;
-    let closed = closed || body_boundary == 0;
+    // (Small pieces' boundary does not open the body.)
+    let closed = closed || (!detached.is_empty() && body_boundary == 0);
     let signed_vol0 = volume(&v0, &body_tris);
     let vol0 = signed_vol0.abs();
     let by_volume = body_boundary == 0 && vol0 > 1e-9;

@@ -3,7 +3,8 @@
 //! 1. merge bit-identical positions and count the topology as found (components,
 //!    boundary and non-manifold edges) — before any repair;
 //! 2. weld positions closer than `weld_tolerance × bbox diagonal` (UV seams, soups);
-//! 3. drop index-degenerate and duplicate triangles; weld cracks (boundary vertices much
+//! 3. drop index-degenerate and duplicate triangles; flip those wound against their
+//!    neighbours (each patch as most of it faces); weld cracks (boundary vertices much
 //!    closer than their own shortest edges) and fill holes (boundary loops up to a
 //!    quarter of the diagonal around) from their own vertices;
 //! 4. normalise: centre the bounding box on the origin, scale to unit diagonal;
@@ -19,6 +20,7 @@
 mod dirt;
 mod holes;
 mod join;
+mod orient;
 mod report;
 mod spurious;
 mod topology;
@@ -117,6 +119,7 @@ pub fn run(source: SourceMesh, options: &Options) -> Result<MeshGraph, Error> {
     let mut vertex_of_source = vertex_of_source;
     let on_welded = exact_tris.iter().map(|t| t.map(|v| tol_weld.id_of[v as usize]));
     let mut triangles = proper_triangles(unique.len(), on_welded, &mut report);
+    report.triangles_flipped = orient::orient_consistently(&unique, &mut triangles);
     if triangles.len() < options.min_triangles {
         return Err(Error::TooFewTriangles {
             found: triangles.len(),
@@ -195,6 +198,8 @@ fn repair(
             triangles.iter().map(|t| t.map(|v| w.id_of[v as usize])).collect();
         *unique = w.unique;
         *triangles = proper_triangles(unique.len(), on_merged.into_iter(), report);
+        // The welded cracks join triangles that may be wound against each other.
+        report.triangles_flipped += orient::orient_consistently(unique, triangles);
         *boundary = holes::boundary_half_edges(unique.len(), triangles);
     }
     if options.fill_holes_below > 0.0 && !boundary.is_empty() {

@@ -45,6 +45,11 @@ pub fn report_text(r: &GraphReport) -> String {
     );
     let _ = writeln!(
         s,
+        "  {:<34} {} triangles flipped to face as their neighbours",
+        "orientation:", r.triangles_flipped
+    );
+    let _ = writeln!(
+        s,
         "  {:<34} {} boundary vertices welded; {} holes filled ({} triangles), {} left open{}",
         "cracks and holes:",
         r.crack_vertices_welded,

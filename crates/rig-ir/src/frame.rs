@@ -7,7 +7,7 @@ use crate::{Contracted, MeshGraph, Rig, Skeleton, SourceMesh, Validate, Validati
 /// First four bytes of every frame.
 pub const MAGIC: [u8; 4] = *b"MRIG";
 /// Bumped whenever a payload type changes shape.
-pub const FORMAT_VERSION: u16 = 19;
+pub const FORMAT_VERSION: u16 = 20;
 /// The decoder refuses to claim more than this many bytes, whatever sizes a file states.
 pub const MAX_FRAME_BYTES: usize = 8 << 30;
 const HEADER_LEN: usize = 7;

@@ -127,6 +127,9 @@ pub struct GraphReport {
     pub welded_within_tolerance: u64,
     pub degenerate_triangles_dropped: u64,
     pub duplicate_triangles_dropped: u64,
+    /// Triangles flipped to cross their edges against their neighbours (each patch
+    /// joined by manifold edges as most of its triangles face).
+    pub triangles_flipped: u64,
     /// Boundary vertices merged into another across a crack.
     pub crack_vertices_welded: u64,
     /// Boundary loops filled, the triangles that took, and the loops left open (longer

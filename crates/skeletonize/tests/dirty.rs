@@ -387,6 +387,53 @@ fn stray_triangles_leave_a_human_as_it_was() {
     }
 }
 
+/// Faces wound against their neighbours — 5 % of them in patches of one to seven (three
+/// sets, the triangles `dirty::holes` would remove), or every face whose first corner lies
+/// on one side of the middle — are turned back by mesh-graph, so the cat and smpl_man give
+/// the clean mesh's skeleton: the same joints at the same places. Before, a flipped
+/// patch's normals sent its medial balls out of the surface: the cat lost two legs for
+/// one set and its head's end moved 8–16 % of the diagonal for the others, smpl_man's
+/// leaves up to 2 %.
+#[test]
+fn flipped_faces_give_the_clean_skeleton() {
+    for name in ["cat_lowres.obj", "smpl_man.obj"] {
+        let Some(m) = clean(name) else { return };
+        let reference = skeleton(m.clone(), contract::ProxyMode::Auto);
+        let flip = |t: &[u32; 3]| [t[0], t[2], t[1]];
+        let mut variants = Vec::new();
+        for seed in 1..=3 {
+            let (_, kept) = dirty::holes(&m.positions, &m.triangles, 0.05, seed);
+            let kept: std::collections::HashSet<[u32; 3]> = kept.into_iter().collect();
+            let t = m.triangles.iter().map(|t| if kept.contains(t) { *t } else { flip(t) });
+            variants.push((format!("5 % flipped (seed {seed})"), t.collect::<Vec<_>>()));
+        }
+        let b = rig_geom::Aabb::of_points(&m.positions);
+        let mid = 0.5 * (b.min[0] + b.max[0]);
+        let half =
+            m.triangles.iter().map(
+                |t| {
+                    if m.positions[t[0] as usize][0] > mid {
+                        flip(t)
+                    } else {
+                        *t
+                    }
+                },
+            );
+        variants.push(("half flipped".to_string(), half.collect()));
+        for (what, t) in variants {
+            let s = skeleton(with(&m, (m.positions.clone(), t)), contract::ProxyMode::Auto);
+            let flipped = s.contracted.graph.report.triangles_flipped;
+            eprintln!("{name} {what}: {flipped} triangles flipped back, {} joints", s.joints.len());
+            assert!(flipped > 0, "{name} {what}");
+            assert_eq!(s.report.body, reference.report.body, "{name} {what}");
+            assert_eq!(s.joints.len(), reference.joints.len(), "{name} {what}");
+            for (a, b) in s.joints.iter().zip(&reference.joints) {
+                assert_eq!((&a.name, a.position), (&b.name, b.position), "{name} {what}");
+            }
+        }
+    }
+}
+
 /// The cat as a soup, cut into 40 pieces and with 5 % of its triangles in holes, forced
 /// through the proxy (by default mesh-graph welds the first two back together and fills
 /// the holes): each gives one tree without loops, every joint inside the proxy,

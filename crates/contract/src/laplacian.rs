@@ -40,9 +40,11 @@ pub(crate) struct System {
 }
 
 impl System {
-    pub(crate) fn new(g: &MeshGraph) -> System {
+    /// The system of `g`, whose `detached` vertices ([`detached_vertices`]) are joined to
+    /// nothing.
+    pub(crate) fn new(g: &MeshGraph, detached: &[bool]) -> System {
         let n = g.welded.positions.len();
-        let edges = attached_edges(g);
+        let edges = attached_edges(g, detached);
         let mut start = vec![0u32; n + 1];
         for e in &edges {
             start[e.a as usize + 1] += 1;
@@ -284,8 +286,7 @@ pub(crate) fn detached_vertices(g: &MeshGraph) -> Vec<bool> {
 /// pulled the body vertex it hung from out towards it, and that spike became a limb
 /// (smpl_man with one stray triangle in front of its chest got a pair of them, made
 /// mirror images).
-fn attached_edges(g: &MeshGraph) -> Vec<rig_ir::GraphEdge> {
-    let detached = detached_vertices(g);
+fn attached_edges(g: &MeshGraph, detached: &[bool]) -> Vec<rig_ir::GraphEdge> {
     if detached.is_empty() {
         return g.edges.clone();
     }
@@ -340,7 +341,7 @@ mod tests {
         let g = graph();
         let n = g.welded.positions.len();
         let v = &g.welded.positions;
-        let mut sys = System::new(&g);
+        let mut sys = System::new(&g, &[]);
         let uniform = sys.fill_laplacian(v, &g.welded.triangles, 1e-12);
         assert_eq!(uniform, 0);
         // Dense L: cot weights opposite each edge, joining edge weight 1.

@@ -423,7 +423,7 @@ fn contract_graph(
     };
     let mut median_row0: Real = 1.0;
     let t = Instant::now();
-    let mut sys = laplacian::System::new(graph);
+    let mut sys = laplacian::System::new(graph, &detached);
     phases.pattern = t.elapsed();
     let t = Instant::now();
     let symbolic = cholesky::factorize_symbolic_cholesky(
@@ -685,7 +685,7 @@ pub fn first_normal_matrix(graph: &MeshGraph) -> faer::sparse::SparseColMat<usiz
         .map(|t| rig_geom::triangle_area(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]))
         .sum();
     let mean_area = area / tris.len() as Real;
-    let mut sys = laplacian::System::new(graph);
+    let mut sys = laplacian::System::new(graph, &laplacian::detached_vertices(graph));
     sys.fill_laplacian(v, tris, 1e-10 * mean_area);
     let o = Options::default();
     let w_l0 = o.w_l0.unwrap_or_else(|| default_w_l0(mean_area));

@@ -275,11 +275,7 @@ pub(crate) fn detached_vertices(g: &MeshGraph) -> Vec<bool> {
     if pieces.is_empty() {
         return Vec::new();
     }
-    let mut detached = vec![false; g.welded.positions.len()];
-    for v in pieces.into_iter().flatten() {
-        detached[v as usize] = true;
-    }
-    detached
+    rig_geom::in_pieces(g.welded.positions.len(), &pieces)
 }
 
 /// The graph's edges but the joining edges of small separate pieces: joined, a piece

@@ -357,15 +357,11 @@ fn contract_graph(
     // their own (a stray triangle's boundary does not open the body, its vertices do not
     // stop the body's medial balls, it does not flip the body's inside test).
     let detached = laplacian::detached_vertices(graph);
-    let body_tris: std::borrow::Cow<'_, [[u32; 3]]> = if detached.is_empty() {
-        tris.into()
-    } else {
-        tris.iter().filter(|t| !detached[t[0] as usize]).copied().collect::<Vec<_>>().into()
-    };
-    let body_boundary = if detached.is_empty() {
-        graph.report.repaired.boundary_edges
-    } else {
-        mesh_graph::topology_counts(n, &body_tris).boundary_edges
+    let pieces_apart = (!detached.is_empty()).then(|| rig_geom::body_triangles(tris, &detached));
+    let body_tris: &[[u32; 3]] = pieces_apart.as_deref().unwrap_or(tris);
+    let body_boundary = match pieces_apart {
+        None => graph.report.repaired.boundary_edges,
+        Some(_) => mesh_graph::topology_counts(n, body_tris).boundary_edges,
     };
     let area0: Real = body_tris.iter().map(|t| face_area(&v0, t)).sum();
     let mean_area = area0 / body_tris.len().max(1) as Real;
@@ -376,7 +372,7 @@ fn contract_graph(
     let area_eps = 1e-10 * mean_area;
     // (Small pieces' boundary does not open the body.)
     let closed = closed || (!detached.is_empty() && body_boundary == 0);
-    let signed_vol0 = volume(&v0, &body_tris);
+    let signed_vol0 = volume(&v0, body_tris);
     let vol0 = signed_vol0.abs();
     let by_volume = body_boundary == 0 && vol0 > 1e-9;
     let ring0 = ring_areas(&v0, tris, n);
@@ -408,7 +404,7 @@ fn contract_graph(
             // A medial point outside a closed surface comes from a bad normal (folds,
             // non-manifold spots): such a vertex gets no medial target.
             let t = Instant::now();
-            let tester = rig_geom::InsideTester::new(&v0, &body_tris);
+            let tester = rig_geom::InsideTester::new(&v0, body_tris);
             let outside = rig_geom::par::map(m.len(), &|i| !tester.contains(m[i]));
             for ((mi, &p), out) in m.iter_mut().zip(&v0).zip(outside) {
                 if out {
@@ -519,7 +515,7 @@ fn contract_graph(
             }
         };
         let area: Real = body_tris.iter().map(|t| face_area(&next, t)).sum();
-        let vol = volume(&next, &body_tris).abs();
+        let vol = volume(&next, body_tris).abs();
         let mean_step = (0..n)
             .filter(|&i| detached.is_empty() || !detached[i])
             .map(|i| rig_geom::dist(v[i], next[i]))

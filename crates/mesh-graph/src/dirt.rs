@@ -60,12 +60,8 @@ pub fn watertight_reason(g: &MeshGraph) -> Option<String> {
         }
     }
     if r.boundary_edges > 0 {
-        let mut in_piece = vec![false; g.welded.positions.len()];
-        for &v in pieces.iter().flatten() {
-            in_piece[v as usize] = true;
-        }
-        let body: Vec<[u32; 3]> =
-            g.welded.triangles.iter().filter(|t| !in_piece[t[0] as usize]).copied().collect();
+        let in_piece = rig_geom::in_pieces(g.welded.positions.len(), &pieces);
+        let body = rig_geom::body_triangles(&g.welded.triangles, &in_piece);
         // Normalised coordinates: the diagonal is 1.
         let length = rig_geom::boundary_length(&g.welded.positions, &body);
         if length > MAX_BOUNDARY {

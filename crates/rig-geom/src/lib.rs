@@ -28,7 +28,9 @@ pub use mat4::{
     mat4_translation, Mat4, MAT4_IDENTITY,
 };
 pub use mirror::{mirror_plane, MirrorPlane};
-pub use pieces::{components, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT};
+pub use pieces::{
+    body_triangles, components, in_pieces, small_pieces, PIECE_MAX_AREA, PIECE_MAX_EXTENT,
+};
 pub use section::{section, Section};
 pub use union_find::UnionFind;
 pub use winding::WindingNumber;

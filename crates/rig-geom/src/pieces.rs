@@ -67,6 +67,21 @@ pub fn small_pieces(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec<u32>>
         .collect()
 }
 
+/// Which of `n` vertices lie in one of `pieces` (as [`small_pieces`] gives them).
+pub fn in_pieces(n: usize, pieces: &[Vec<u32>]) -> Vec<bool> {
+    let mut in_piece = vec![false; n];
+    for &v in pieces.iter().flatten() {
+        in_piece[v as usize] = true;
+    }
+    in_piece
+}
+
+/// The triangles but those of the pieces marked in `in_piece` ([`in_pieces`]): the body.
+/// (A triangle lies in one part, so its first corner says which.)
+pub fn body_triangles(triangles: &[[u32; 3]], in_piece: &[bool]) -> Vec<[u32; 3]> {
+    triangles.iter().filter(|t| !in_piece[t[0] as usize]).copied().collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

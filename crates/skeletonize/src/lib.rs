@@ -490,17 +490,11 @@ fn skeleton_of(
         1 => Vec::new(),
         _ => rig_geom::small_pieces(orig, tris),
     };
-    let mut in_piece = vec![false; n];
-    for &v in pieces.iter().flatten() {
-        in_piece[v as usize] = true;
-    }
+    let in_piece = rig_geom::in_pieces(n, &pieces);
     // Inside the body: a stray triangle, open, would flip the parity of the rays through it.
-    let body_tris: Vec<[u32; 3]> = match pieces.is_empty() {
-        true => Vec::new(),
-        false => tris.iter().filter(|t| !in_piece[t[0] as usize]).copied().collect(),
-    };
+    let body_tris = (!pieces.is_empty()).then(|| rig_geom::body_triangles(tris, &in_piece));
     let inside = encloses(&contracted)
-        .then(|| InsideTester::new(orig, if pieces.is_empty() { tris } else { &body_tris }));
+        .then(|| InsideTester::new(orig, body_tris.as_deref().unwrap_or(tris)));
     let surface = Surface { orig, cpos, area: &area, inside: inside.as_ref(), in_piece: &in_piece };
     let (centre, moved): (Vec<Vec3>, Vec<bool>) =
         curve.members.iter().map(|ms| surface.place(ms)).unzip();

@@ -7,11 +7,11 @@
 //! (W_L² LᵀL + W_H²) V' = W_H² V          V, V' : #W × 3, normalised units
 //! ```
 //!
-//! with L the robust cotangent Laplacian of the current positions ([`laplacian`]),
+//! with L the robust cotangent Laplacian of the current positions (module `laplacian`),
 //! W_L a scalar and W_H a per-vertex diagonal. With `medial_weight = μ > 0` a third term
 //! `W_M² |V' − M|²`, `W_M,i = μ·W_L·max(1, r_i/r̃⁰)` (r_i the row sum Σ_j ω_ij of the
 //! current L, r̃⁰ the median row sum of the first iteration), attracts every vertex to its
-//! medial point M on the original surface ([`medial`], shrinking balls), as
+//! medial point M on the original surface (module `medial`, shrinking balls), as
 //! mean-curvature skeletons do
 //! (Tagliasacchi, Alhashim, Olson, Zhang, SGP 2012, doi:10.1111/j.1467-8659.2012.03167.x):
 //! the system becomes `(W_L² LᵀL + W_H² + W_M²) V' = W_H² V + W_M² M`. Without it the
@@ -139,6 +139,13 @@ pub struct SetupPhases {
     pub pattern: Duration,
     /// The symbolic Cholesky factorisation, and the factor's allocation.
     pub symbolic: Duration,
+    /// Entries of the Cholesky factor's lower triangle (the zeros that relaxed supernodes
+    /// store included).
+    pub factor_entries: usize,
+    /// Floating-point operations of one numeric factorisation: Σⱼ cⱼ² over the factor's
+    /// columns j with cⱼ entries (Davis, "Direct Methods for Sparse Linear Systems", §4.6),
+    /// the work each iteration repeats.
+    pub factor_flops: f64,
 }
 
 /// What a progress callback is told after each iteration.
@@ -152,7 +159,7 @@ pub struct Progress<'a> {
     pub setup: Duration,
     /// The set-up by phase.
     pub phases: SetupPhases,
-    /// This iteration's numeric factorisation.
+    /// This iteration's numeric factorisation (without the solve).
     pub factorisation: Duration,
 }
 
@@ -449,6 +456,7 @@ fn contract_graph(
     let mut work = MemBuffer::try_new(scratch)
         .map_err(|_| Error::FirstStep("cannot allocate the Cholesky work space".into()))?;
     phases.symbolic = t.elapsed();
+    (phases.factor_entries, phases.factor_flops) = factor_size(&symbolic);
 
     let mut v = v0.clone();
     let mut w_l = params.w_l0;
@@ -479,33 +487,30 @@ fn contract_graph(
         sys.fill_normal_matrix(w_l, &diag);
         let t_fact = Instant::now();
         // (The supernodal factorisation clears the factor itself.)
-        let step = symbolic
-            .factorize_numeric_llt(
-                &mut factor,
-                sys.matrix().as_ref(),
-                Side::Lower,
-                Default::default(),
+        let llt = symbolic.factorize_numeric_llt(
+            &mut factor,
+            sys.matrix().as_ref(),
+            Side::Lower,
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut work),
+            Default::default(),
+        );
+        let factorisation = t_fact.elapsed();
+        let step = llt.map_err(|e| format!("numeric factorisation: {e}")).and_then(|llt| {
+            let mut rhs = Mat::from_fn(n, 3, |i, c| {
+                let m = if medial.is_empty() { 0.0 } else { wm[i] * wm[i] * medial[i][c] };
+                w_h[i] * w_h[i] * v[i][c] + m
+            });
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                rhs.as_mut(),
                 Par::Seq,
                 MemStack::new(&mut work),
-                Default::default(),
-            )
-            .map_err(|e| format!("numeric factorisation: {e}"))
-            .and_then(|llt| {
-                let mut rhs = Mat::from_fn(n, 3, |i, c| {
-                    let m = if medial.is_empty() { 0.0 } else { wm[i] * wm[i] * medial[i][c] };
-                    w_h[i] * w_h[i] * v[i][c] + m
-                });
-                llt.solve_in_place_with_conj(
-                    Conj::No,
-                    rhs.as_mut(),
-                    Par::Seq,
-                    MemStack::new(&mut work),
-                );
-                let next: Vec<Vec3> =
-                    (0..n).map(|i| [rhs[(i, 0)], rhs[(i, 1)], rhs[(i, 2)]]).collect();
-                check_step(&next).map(|()| next)
-            });
-        let factorisation = t_fact.elapsed();
+            );
+            let next: Vec<Vec3> = (0..n).map(|i| [rhs[(i, 0)], rhs[(i, 1)], rhs[(i, 2)]]).collect();
+            check_step(&next).map(|()| next)
+        });
         let next = match step {
             Ok(next) => next,
             Err(e) if it == 0 => return Err(Error::FirstStep(e)),
@@ -652,6 +657,25 @@ pub fn check_options(o: &Options) -> Result<(), Error> {
     Ok(())
 }
 
+/// The entries of the factor `symbolic` describes, Σⱼ cⱼ, and the work of one numeric
+/// factorisation, Σⱼ cⱼ², over its columns j of cⱼ entries each: a column j of supernode s
+/// (columns b..e, m rows below its diagonal block) holds `e − j + m`.
+fn factor_size(symbolic: &cholesky::SymbolicCholesky<usize>) -> (usize, f64) {
+    let counts: Vec<usize> = match symbolic.raw() {
+        cholesky::SymbolicCholeskyRaw::Supernodal(sn) => {
+            let (begin, end, rows) =
+                (sn.supernode_begin(), sn.supernode_end(), sn.col_ptr_for_row_idx());
+            (0..sn.n_supernodes())
+                .flat_map(|s| (begin[s]..end[s]).map(move |j| end[s] - j + rows[s + 1] - rows[s]))
+                .collect()
+        }
+        cholesky::SymbolicCholeskyRaw::Simplicial(sp) => {
+            sp.col_ptr().windows(2).map(|w| w[1] - w[0]).collect()
+        }
+    };
+    (counts.iter().sum(), counts.iter().map(|&c| (c as f64).powi(2)).sum())
+}
+
 /// Entries of `LᵀL` beyond which a graph is refused: Σ (degree + 1)² bounds them (each
 /// vertex pairs its closed neighbourhood), 1 GiB and more of pattern and values before
 /// any fill. Clean meshes have about 19 per vertex (koala_1600k: 31 million).
@@ -688,4 +712,96 @@ pub fn first_normal_matrix(graph: &MeshGraph) -> faer::sparse::SparseColMat<usiz
     let diag = (o.w_h0 * o.w_h0 + (o.medial_weight * w_l0).powi(2)).sqrt();
     sys.fill_normal_matrix(w_l0, &vec![diag; v.len()]);
     sys.matrix().clone()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::linalg::SupernodalThreshold;
+    use faer::sparse::SymbolicSparseColMat;
+
+    /// The upper triangle of a pattern given as symmetric (row, column) pairs. (faer reads
+    /// the given side only through a permutation: with the identity it takes the upper.)
+    fn upper(n: usize, pairs: &[(usize, usize)]) -> SymbolicSparseColMat<usize> {
+        let mut cols = vec![vec![]; n];
+        for &(i, j) in pairs.iter().chain(&(0..n).map(|i| (i, i)).collect::<Vec<_>>()) {
+            let (r, c) = (i.min(j), i.max(j));
+            cols[c].push(r);
+        }
+        let mut col_ptr = vec![0];
+        let mut row_idx = vec![];
+        for c in &mut cols {
+            c.sort_unstable();
+            c.dedup();
+            row_idx.extend_from_slice(c);
+            col_ptr.push(row_idx.len());
+        }
+        SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx)
+    }
+
+    fn symbolic(
+        a: &SymbolicSparseColMat<usize>,
+        threshold: SupernodalThreshold,
+    ) -> cholesky::SymbolicCholesky<usize> {
+        cholesky::factorize_symbolic_cholesky(
+            a.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Identity,
+            cholesky::CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: threshold,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    }
+
+    /// Σⱼ cⱼ and Σⱼ cⱼ² by eliminating the pattern column by column (no ordering, no
+    /// supernodes).
+    fn eliminated(n: usize, pairs: &[(usize, usize)]) -> (usize, f64) {
+        let mut below: Vec<std::collections::BTreeSet<usize>> = vec![Default::default(); n];
+        for &(i, j) in pairs {
+            if i != j {
+                below[i.min(j)].insert(i.max(j));
+            }
+        }
+        let (mut entries, mut flops) = (0, 0.0);
+        for j in 0..n {
+            let col = below[j].clone();
+            entries += col.len() + 1;
+            flops += ((col.len() + 1) as f64).powi(2);
+            // Column j's rows fill in below the first of them (its parent).
+            if let Some(&p) = col.iter().next() {
+                below[p].extend(col.iter().copied().filter(|&r| r != p));
+            }
+        }
+        (entries, flops)
+    }
+
+    #[test]
+    fn factorisation_work_is_the_sum_of_squared_column_counts() {
+        // A dense 6 × 6: columns of 6, 5, …, 1 entries.
+        let dense: Vec<_> = (0..6).flat_map(|i| (0..i).map(move |j| (i, j))).collect();
+        let s = symbolic(&upper(6, &dense), SupernodalThreshold::FORCE_SUPERNODAL);
+        assert_eq!(factor_size(&s), (21, 91.0));
+        // A 12 × 12 grid's second ring (the pattern of LᵀL), in its natural order: the
+        // simplicial factor has exactly the eliminated fill; the supernodal one at least
+        // that (relaxed supernodes store some zeros: 1.7 times the work here), not twice.
+        let k: usize = 12;
+        let mut pairs = vec![];
+        for a in 0..k * k {
+            for b in 0..a {
+                let (dx, dy) = ((a % k).abs_diff(b % k), (a / k).abs_diff(b / k));
+                if dx + dy <= 2 {
+                    pairs.push((a, b));
+                }
+            }
+        }
+        let exact = eliminated(k * k, &pairs);
+        let a = upper(k * k, &pairs);
+        let simplicial = factor_size(&symbolic(&a, SupernodalThreshold::FORCE_SIMPLICIAL));
+        let supernodal = factor_size(&symbolic(&a, SupernodalThreshold::FORCE_SUPERNODAL));
+        assert_eq!(simplicial, exact);
+        assert!(supernodal.0 >= exact.0 && supernodal.1 >= exact.1, "{supernodal:?} {exact:?}");
+        assert!(supernodal.1 <= 2.0 * exact.1, "{supernodal:?} against {exact:?}");
+    }
 }

@@ -33,6 +33,15 @@ fn contracts_a_graph_frame_into_a_contracted_frame() {
     let c: rig_ir::Contracted =
         rig_ir::decode_payload(&std::fs::read(d.join("out.bin")).unwrap()).unwrap();
     assert_eq!(c.positions.len(), 250);
+    // The factor's size: at least its diagonal, at most the dense lower triangle.
+    let entries: usize = err
+        .split("a factor of ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no factor size in {err}"));
+    assert!((250..=250 * 251 / 2).contains(&entries), "{err}");
+    assert!(err.contains("Flop per numeric factorisation"), "{err}");
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -112,6 +112,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let mut said_setup = false;
     let mut setup = std::time::Duration::ZERO;
     let mut last_elapsed = std::time::Duration::ZERO;
+    // The numeric factorisations: their time, and their work (flops) each.
+    let (mut factorising, mut flops) = (std::time::Duration::ZERO, 0.0);
     let mut proxy_build = None;
     let mut meter = Some(log.meter("medial points (shrinking balls)"));
     let out = contract::run_reporting(graph, &options, &mut |e| {
@@ -156,16 +158,23 @@ fn run(cli: Cli) -> Result<(), CliError> {
             said_setup = true;
             let ph = p.phases;
             log.info(format_args!(
-                "set-up {:.2} s: medial points {:.2} s, inside test {:.2} s, Laplacian pattern and ordering {:.2} s, symbolic factorisation {:.2} s",
+                "set-up {:.2} s: medial points {:.2} s, inside test {:.2} s, Laplacian pattern and ordering {:.2} s, symbolic factorisation {:.2} s (a factor of {} entries, {} per numeric factorisation)",
                 p.setup.as_secs_f64(),
                 ph.medial.as_secs_f64(),
                 ph.inside.as_secs_f64(),
                 ph.pattern.as_secs_f64(),
-                ph.symbolic.as_secs_f64()
+                ph.symbolic.as_secs_f64(),
+                ph.factor_entries,
+                match ph.factor_flops {
+                    f if f >= 1e9 => format!("{:.2} GFlop", f * 1e-9),
+                    f => format!("{:.1} MFlop", f * 1e-6),
+                }
             ));
             setup = p.setup;
+            flops = ph.factor_flops;
         }
         last_elapsed = p.elapsed;
+        factorising += p.factorisation;
         let s = p.stats;
         log.info(format_args!(
             "iteration {:>2}: W_L {:>8.2}, mean W_H {:>7.2}, {}area {:.2e}, |LV| {:.2e}, step {:.2e}{} (at {:.2} s since start; factorisation {:.2} s)",
@@ -196,12 +205,20 @@ fn run(cli: Cli) -> Result<(), CliError> {
     }
     let size = stage_cli::write_frame(cli.io.output.as_deref(), &out)?;
     log.done(format_args!(
-        "{} after {} iterations ({}; set-up {:.2} s, iterations {:.2} s), {:.1} MiB frame",
+        "{} after {} iterations ({}; set-up {:.2} s, iterations {:.2} s, of them numeric factorisations {:.2} s{}), {:.1} MiB frame",
         out.stop.describe(),
         out.iterations.len(),
         if out.params.by_volume { "volume" } else { "area" },
         setup.as_secs_f64(),
         last_elapsed.saturating_sub(setup).as_secs_f64(),
+        factorising.as_secs_f64(),
+        match factorising.as_secs_f64() {
+            t if t >= 0.01 => format!(
+                " at {:.1} GFlop/s",
+                flops * out.iterations.len() as f64 / t * 1e-9
+            ),
+            _ => String::new(),
+        },
         size as f64 / (1 << 20) as f64
     ));
     Ok(())

@@ -23,6 +23,7 @@ pub fn run(
     peers: Peers,
     peer_max_vertices: usize,
     repeats: usize,
+    series_repeats: usize,
 ) -> Result<(), String> {
     // Find (or build) the peer first: a missing required peer fails before the long run.
     let cgal = match peers {
@@ -68,28 +69,55 @@ pub fn run(
     let result = (|| -> Result<(), String> {
         println!("| mesh | stage | wall s | peak MiB | output MiB |");
         println!("|---|---|---:|---:|---:|");
+        // Per mesh: its triangles (from mesh-graph's log) and each stage's median time and
+        // largest peak, for the summary.
+        type Cells = Vec<(f64, Option<f64>)>;
+        let mut summary: Vec<(String, Option<usize>, Cells)> = Vec::new();
         for mesh in &meshes {
+            let name = mesh.file_name().unwrap().to_string_lossy().to_string();
             let mut input = mesh.clone();
+            let mut cells = Vec::new();
+            let mut triangles = None;
             for stage in &stages {
                 let out = tmp.join(format!("{stage}.bin"));
-                let (secs, peak) = time_stage(&bin.join(stage), &input, &out)?;
+                let run = time_repeated(&bin.join(stage), &input, &out, series_repeats)?;
+                if *stage == "mesh-graph" {
+                    triangles = loaded_triangles(&run.log);
+                }
                 let size =
                     std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / (1 << 20) as f64;
-                let name = mesh.file_name().unwrap().to_string_lossy();
-                let peak = peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"));
-                println!("| {name} | {stage} | {secs:.2} | {peak} | {size:.1} |");
+                println!("| {name} | {stage} | {:.2} | {} | {size:.1} |", run.secs, mib(run.peak));
+                cells.push((run.secs, run.peak));
                 if *stage == "skinweights" {
-                    // The other writer, on the same rig.
+                    // The other writer, on the same rig (not in the summary's total).
                     let glb = tmp.join("gltf-write.glb");
-                    let (secs, peak) = time_stage(&bin.join("gltf-write"), &out, &glb)?;
+                    let run = time_repeated(&bin.join("gltf-write"), &out, &glb, series_repeats)?;
                     let size = std::fs::metadata(&glb).map(|m| m.len()).unwrap_or(0) as f64
                         / (1 << 20) as f64;
-                    let peak = peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"));
-                    println!("| {name} | gltf-write | {secs:.2} | {peak} | {size:.1} |");
+                    println!(
+                        "| {name} | gltf-write | {:.2} | {} | {size:.1} |",
+                        run.secs,
+                        mib(run.peak)
+                    );
                 }
                 input = out;
             }
+            summary.push((name, triangles, cells));
         }
+        println!();
+        println!("| mesh | faces | {} | total |", stages.join(" | "));
+        println!("|---|---:|{}---:|", "---:|".repeat(stages.len()));
+        for (name, triangles, cells) in &summary {
+            let faces = triangles.map_or_else(|| "?".into(), |t| format!("{:.1}k", t as f64 / 1e3));
+            let row: Vec<String> =
+                cells.iter().map(|(t, p)| format!("{t:.2} s / {} MiB", mib(*p))).collect();
+            let total: f64 = cells.iter().map(|c| c.0).sum();
+            println!("| {name} | {faces} | {} | {total:.2} s |", row.join(" | "));
+        }
+        println!(
+            "(each stage run {series_repeats} times in a row: the median wall time and the largest peak memory; frames in {})",
+            tmp.parent().unwrap_or(&tmp).display()
+        );
         match &cgal {
             Some(driver) => {
                 compare_with_cgal(&bin, &stages, driver, &data, &tmp, repeats, peer_max_vertices)
@@ -268,8 +296,83 @@ fn time_pipeline(bin: &Path, stages: &[&str], mesh: &Path, tmp: &Path) -> Result
     Ok(total)
 }
 
+/// A stage run `repeats` times on the same input.
+struct Repeated {
+    /// Median wall seconds.
+    secs: f64,
+    /// The largest peak memory reported (MiB).
+    peak: Option<f64>,
+    /// The last run's stderr.
+    log: String,
+}
+
+/// Runs a stage `repeats` times; says on stderr when a run's output differs from the
+/// first's (every stage is meant to be deterministic).
+fn time_repeated(bin: &Path, input: &Path, out: &Path, repeats: usize) -> Result<Repeated, String> {
+    let (mut times, mut peak, mut first, mut log) = (Vec::new(), None::<f64>, None, String::new());
+    for k in 0..repeats.max(1) {
+        let (secs, p, err) = time_stage_logged(bin, input, out)?;
+        times.push(secs);
+        peak = match (peak, p) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        };
+        log = err;
+        if repeats > 1 {
+            let digest = file_digest(out)?;
+            match first {
+                None => first = Some(digest),
+                Some(d) if d != digest => eprintln!(
+                    "xtask: warning: {} on {}: run {} wrote other bytes than run 1",
+                    bin.display(),
+                    input.display(),
+                    k + 1
+                ),
+                Some(_) => {}
+            }
+        }
+    }
+    Ok(Repeated { secs: median(&mut times), peak, log })
+}
+
+/// A 64-bit digest of a file's bytes (to compare runs, not for security).
+fn file_digest(path: &Path) -> Result<u64, String> {
+    use std::hash::Hasher;
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let k = f.read(&mut buf).map_err(|e| format!("{}: {e}", path.display()))?;
+        if k == 0 {
+            return Ok(h.finish());
+        }
+        h.write(&buf[..k]);
+    }
+}
+
+/// The triangles in `mesh-graph`'s "loaded …: V vertices, T triangles" line.
+fn loaded_triangles(log: &str) -> Option<usize> {
+    let line = log.lines().find(|l| l.contains(": loaded "))?;
+    let counts = line.rsplit(": ").next()?;
+    counts.split(", ").nth(1)?.split_whitespace().next()?.parse().ok()
+}
+
+fn mib(peak: Option<f64>) -> String {
+    peak.map_or_else(|| "?".to_string(), |p| format!("{p:.0}"))
+}
+
 /// Runs one stage; returns wall seconds and the peak memory it reported.
 fn time_stage(bin: &Path, input: &Path, out: &Path) -> Result<(f64, Option<f64>), String> {
+    time_stage_logged(bin, input, out).map(|(secs, peak, _)| (secs, peak))
+}
+
+/// [`time_stage`], with the stage's stderr.
+fn time_stage_logged(
+    bin: &Path,
+    input: &Path,
+    out: &Path,
+) -> Result<(f64, Option<f64>, String), String> {
     let start = Instant::now();
     let o = Command::new(bin).arg(input).arg("-o").arg(out).output().map_err(|e| e.to_string())?;
     let secs = start.elapsed().as_secs_f64();
@@ -283,5 +386,34 @@ fn time_stage(bin: &Path, input: &Path, out: &Path) -> Result<(f64, Option<f64>)
         .find_map(|l| l.split("peak memory ").nth(1))
         .and_then(|s| s.split_whitespace().next())
         .and_then(|s| s.parse().ok());
-    Ok((secs, peak))
+    Ok((secs, peak, err.into_owned()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triangles_are_read_from_the_loaded_line() {
+        let log = "mesh-graph: loaded /d/a b: c.obj: 49999 vertices, 99994 triangles (obj)\n\
+                   mesh-graph: 49999 vertices, 99994 triangles, 149991 edges";
+        assert_eq!(loaded_triangles(log), Some(99994));
+        assert_eq!(loaded_triangles("mesh-graph: 3 vertices, 1 triangles"), None);
+    }
+
+    #[test]
+    fn runs_are_compared_by_their_bytes() {
+        let d = std::env::temp_dir().join(format!("xtask-digest-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let (a, b, c) = (d.join("a"), d.join("b"), d.join("c"));
+        let big: Vec<u8> = (0..3_000_000u32).map(|i| (i % 251) as u8).collect();
+        std::fs::write(&a, &big).unwrap();
+        std::fs::write(&b, &big).unwrap();
+        let mut other = big.clone();
+        other[2_500_000] ^= 1;
+        std::fs::write(&c, &other).unwrap();
+        assert_eq!(file_digest(&a).unwrap(), file_digest(&b).unwrap());
+        assert_ne!(file_digest(&a).unwrap(), file_digest(&c).unwrap());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 }

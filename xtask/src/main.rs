@@ -55,6 +55,11 @@ enum Task {
         /// shows medians.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=20))]
         peer_repeats: Option<u32>,
+        /// Runs of each stage on each mesh of the size series, one after the other; the
+        /// tables show the median time (and the largest peak memory), and a run whose
+        /// output differs from the first's is reported.
+        #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=20))]
+        series_repeats: u32,
     },
     /// Regenerate the golden outputs the tests compare byte for byte.
     Golden,
@@ -89,9 +94,9 @@ fn main() -> ExitCode {
     };
     let result = match cli.task {
         Task::Pipeline(a) => pipeline::run(*a),
-        Task::Bench { quick, peers, peer_max_vertices, peer_repeats } => {
+        Task::Bench { quick, peers, peer_max_vertices, peer_repeats, series_repeats } => {
             let repeats = peer_repeats.unwrap_or(if quick { 1 } else { 3 }) as usize;
-            bench::run(quick, peers, peer_max_vertices, repeats)
+            bench::run(quick, peers, peer_max_vertices, repeats, series_repeats as usize)
         }
         Task::Golden => golden::run(),
         Task::Score { args } => score::run(&args),

@@ -195,6 +195,8 @@ impl Complex {
             }
         }
         let mut collapses = 0;
+        // Collapses since the queue was last cleared of entries of dead nodes.
+        let mut since_compaction = 0;
         let total = self.live_faces.max(1);
         let step = (total / 100).max(1);
         let mut next = total.saturating_sub(step);
@@ -235,6 +237,12 @@ impl Complex {
             }
             self.collapse(i, j);
             collapses += 1;
+            since_compaction += 1;
+            if since_compaction * COMPACTION_RATIO >= heap.len() {
+                since_compaction = 0;
+                let alive = &self.alive;
+                heap.retain(|Reverse((_, i, j, _, _))| alive[*i as usize] && alive[*j as usize]);
+            }
             for k in 0..self.nbr[ju].len() {
                 let m = self.nbr[ju][k];
                 push(&self, &mut heap, j, m);
@@ -325,6 +333,14 @@ impl Complex {
     }
 }
 
+/// The collapse queue is cleared of the entries of dead nodes (which a pop would only
+/// discard) after a heap's length / `COMPACTION_RATIO` collapses: koala_100k's collapse popped
+/// 943k entries, 674k of them dead, and spent most of its time in the cache misses of their
+/// sift-downs; cleared so, 372k pops and the collapse 0.69–0.83 → 0.52–0.57 s (three runs
+/// each; 512: 0.57–0.83 s, 2048: 0.97–1.36 s). The work of clearing grows as this ratio
+/// times the collapses. The kept entries pop in the same order, so the skeleton is the same.
+const COMPACTION_RATIO: usize = 128;
+
 /// A max-heap with four children per node: half the levels of a binary heap, which is
 /// what a pop on a heap of millions of entries pays for in cache misses. Pops in the same
 /// order as `std::collections::BinaryHeap` for a total order.
@@ -357,14 +373,28 @@ impl<T: Ord + Copy> QuadHeap<T> {
         self.items[k] = item;
     }
 
-    fn pop(&mut self) -> Option<T> {
-        let last = self.items.pop()?;
+    fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Keeps the items `keep` accepts and restores the heap order (Floyd's bottom-up
+    /// heapify, linear in the items kept). The heap pops by the items' total order, so the
+    /// kept items pop in the order they would have before.
+    fn retain(&mut self, keep: impl FnMut(&T) -> bool) {
+        self.items.retain(keep);
         let n = self.items.len();
-        if n == 0 {
-            return Some(last);
+        if n < 2 {
+            return;
         }
-        let top = self.items[0];
-        let mut k = 0;
+        for start in (0..=(n - 2) / 4).rev() {
+            let item = self.items[start];
+            self.sift_down(start, item);
+        }
+    }
+
+    /// Places `item` at `k` or below, moving the larger children up.
+    fn sift_down(&mut self, mut k: usize, item: T) {
+        let n = self.items.len();
         loop {
             let first = 4 * k + 1;
             if first >= n {
@@ -376,13 +406,22 @@ impl<T: Ord + Copy> QuadHeap<T> {
                     best = c;
                 }
             }
-            if self.items[best] <= last {
+            if self.items[best] <= item {
                 break;
             }
             self.items[k] = self.items[best];
             k = best;
         }
-        self.items[k] = last;
+        self.items[k] = item;
+    }
+
+    fn pop(&mut self) -> Option<T> {
+        let last = self.items.pop()?;
+        if self.items.is_empty() {
+            return Some(last);
+        }
+        let top = self.items[0];
+        self.sift_down(0, last);
         Some(top)
     }
 }
@@ -409,6 +448,34 @@ mod tests {
             assert_eq!(q.pop(), Some(item));
         }
         assert!(q.is_empty() && q.pop().is_none());
+    }
+
+    #[test]
+    fn a_cleared_quad_heap_pops_the_kept_items_in_order() {
+        let mut q = QuadHeap::default();
+        let mut b = std::collections::BinaryHeap::new();
+        let mut x: u64 = 777;
+        for round in 0..20_000u64 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let item = ((x >> 40) % 1999, round % 7, round);
+            q.push(item);
+            b.push(item);
+            if x % 5 == 0 {
+                assert_eq!(q.pop(), b.pop());
+            }
+            // Clear a changing class of items now and then, as the collapse clears the
+            // entries of dead nodes.
+            if round % 1500 == 1499 {
+                let gone = round % 7;
+                q.retain(|it| it.1 != gone);
+                b.retain(|it| it.1 != gone);
+                assert_eq!(q.len(), b.len());
+            }
+        }
+        while let Some(item) = b.pop() {
+            assert_eq!(q.pop(), Some(item));
+        }
+        assert!(q.pop().is_none());
     }
 
     #[test]

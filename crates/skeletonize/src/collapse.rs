@@ -153,7 +153,33 @@ impl Complex {
             .any(|&f| self.face_alive[f as usize] && self.faces[f as usize].contains(&j))
     }
 
+    /// The nodes that share a live face with `i`, sorted, into `out`: `j` is among them
+    /// exactly when [`Complex::bounds_a_face`]`(i, j)` (one pass over i's faces for all
+    /// its neighbours).
+    fn face_mates(&self, i: u32, out: &mut Vec<u32>) {
+        out.clear();
+        for &f in &self.faces_of[i as usize] {
+            if self.face_alive[f as usize] {
+                out.extend(self.faces[f as usize].iter().filter(|&&v| v != i));
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+    }
+
+    /// The summed length of i's edges (the sampling term's factor for every half-edge out
+    /// of i).
+    fn spread(&self, i: u32) -> Real {
+        let pi = self.pos[i as usize];
+        self.nbr[i as usize].iter().map(|&k| dist(pi, self.pos[k as usize])).sum()
+    }
+
     fn cost(&self, i: u32, j: u32, w_shape: Real, w_sampling: Real) -> Real {
+        self.cost_spread(i, j, self.spread(i), w_shape, w_sampling)
+    }
+
+    /// [`Complex::cost`] with i's [`Complex::spread`] given.
+    fn cost_spread(&self, i: u32, j: u32, spread: Real, w_shape: Real, w_sampling: Real) -> Real {
         let (pi, pj) = (self.pos[i as usize], self.pos[j as usize]);
         let (qi, qj) = (&self.quadric[i as usize], &self.quadric[j as usize]);
         let mut q = [0.0; 10];
@@ -161,8 +187,6 @@ impl Complex {
             q[c] = qi[c] + qj[c];
         }
         let shape = eval(&q, pj).max(0.0);
-        let spread: Real =
-            self.nbr[i as usize].iter().map(|&k| dist(pi, self.pos[k as usize])).sum();
         w_shape * shape + w_sampling * dist(pi, pj) * spread
     }
 
@@ -176,22 +200,26 @@ impl Complex {
     ) -> Curve {
         type Entry = Reverse<(u64, u32, u32, u32, u32)>;
         let mut heap: QuadHeap<Entry> = QuadHeap::default();
+        let entry = |c: &Complex, i: u32, j: u32, cost: Real| -> Entry {
+            Reverse((cost.to_bits(), i, j, c.src_version[i as usize], c.tgt_version[j as usize]))
+        };
         let push = |c: &Complex, heap: &mut QuadHeap<Entry>, i: u32, j: u32| {
             if c.bounds_a_face(i, j) {
-                let cost = c.cost(i, j, w_shape, w_sampling);
-                heap.push(Reverse((
-                    cost.to_bits(),
-                    i,
-                    j,
-                    c.src_version[i as usize],
-                    c.tgt_version[j as usize],
-                )));
+                heap.push(entry(c, i, j, c.cost(i, j, w_shape, w_sampling)));
             }
         };
+        // Both half-edges of a pair that bounds a face, i's spread and face mates found
+        // once for all its half-edges: the queue holds what `push` would give it (the
+        // order of pushes does not matter: the heap pops by the entries' total order).
+        let mut mates = Vec::new();
         for i in 0..self.pos.len() as u32 {
-            for k in 0..self.nbr[i as usize].len() {
-                let j = self.nbr[i as usize][k];
-                push(&self, &mut heap, i, j);
+            self.face_mates(i, &mut mates);
+            let spread = self.spread(i);
+            for &j in &self.nbr[i as usize] {
+                if mates.binary_search(&j).is_ok() {
+                    let cost = self.cost_spread(i, j, spread, w_shape, w_sampling);
+                    heap.push(entry(&self, i, j, cost));
+                }
             }
         }
         let mut collapses = 0;
@@ -243,10 +271,19 @@ impl Complex {
                 let alive = &self.alive;
                 heap.retain(|Reverse((_, i, j, _, _))| alive[*i as usize] && alive[*j as usize]);
             }
-            for k in 0..self.nbr[ju].len() {
-                let m = self.nbr[ju][k];
-                push(&self, &mut heap, j, m);
-                push(&self, &mut heap, m, j);
+            self.face_mates(j, &mut mates);
+            let spread = self.spread(j);
+            for &m in &self.nbr[ju] {
+                // j and m bound a face exactly when m and j do.
+                if mates.binary_search(&m).is_ok() {
+                    heap.push(entry(
+                        &self,
+                        j,
+                        m,
+                        self.cost_spread(j, m, spread, w_shape, w_sampling),
+                    ));
+                    heap.push(entry(&self, m, j, self.cost(m, j, w_shape, w_sampling)));
+                }
             }
         }
         // Compact: alive nodes and their edges.

@@ -82,7 +82,7 @@ pub fn run(
                 let out = tmp.join(format!("{stage}.bin"));
                 let run = time_repeated(&bin.join(stage), &input, &out, series_repeats)?;
                 if *stage == "mesh-graph" {
-                    triangles = loaded_triangles(&run.log);
+                    triangles = loaded_counts(&run.log).map(|(_, t)| t);
                 }
                 let size =
                     std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / (1 << 20) as f64;
@@ -251,10 +251,7 @@ fn compare_with_cgal(
 fn file_vertices(bin: &Path, mesh: &Path) -> Option<usize> {
     let o =
         Command::new(bin.join("mesh-graph")).arg(mesh).arg("-o").arg("/dev/null").output().ok()?;
-    let err = String::from_utf8_lossy(&o.stderr);
-    let line = err.lines().find(|l| l.contains(": loaded "))?;
-    let counts = line.rsplit(": ").next()?;
-    counts.split_whitespace().next()?.parse().ok()
+    loaded_counts(&String::from_utf8_lossy(&o.stderr)).map(|(v, _)| v)
 }
 
 /// `key=value` from a driver's `RESULT` line.
@@ -351,11 +348,12 @@ fn file_digest(path: &Path) -> Result<u64, String> {
     }
 }
 
-/// The triangles in `mesh-graph`'s "loaded …: V vertices, T triangles" line.
-fn loaded_triangles(log: &str) -> Option<usize> {
+/// The vertices and triangles in `mesh-graph`'s "loaded …: V vertices, T triangles" line.
+fn loaded_counts(log: &str) -> Option<(usize, usize)> {
     let line = log.lines().find(|l| l.contains(": loaded "))?;
-    let counts = line.rsplit(": ").next()?;
-    counts.split(", ").nth(1)?.split_whitespace().next()?.parse().ok()
+    let mut counts = line.rsplit(": ").next()?.split(", ");
+    let mut first = || counts.next()?.split_whitespace().next()?.parse().ok();
+    Some((first()?, first()?))
 }
 
 fn mib(peak: Option<f64>) -> String {
@@ -394,11 +392,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn triangles_are_read_from_the_loaded_line() {
+    fn counts_are_read_from_the_loaded_line() {
         let log = "mesh-graph: loaded /d/a b: c.obj: 49999 vertices, 99994 triangles (obj)\n\
                    mesh-graph: 49999 vertices, 99994 triangles, 149991 edges";
-        assert_eq!(loaded_triangles(log), Some(99994));
-        assert_eq!(loaded_triangles("mesh-graph: 3 vertices, 1 triangles"), None);
+        assert_eq!(loaded_counts(log), Some((49999, 99994)));
+        assert_eq!(loaded_counts("mesh-graph: 3 vertices, 1 triangles"), None);
     }
 
     #[test]
